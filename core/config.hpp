@@ -37,12 +37,29 @@ inline constexpr std::size_t kMaxProposalSamples = 125;
 inline constexpr std::size_t kMaxLoggedPoses = 131072;
 inline constexpr std::size_t kMaxWaypoints = 256;
 
+// --- Exploration (issue 5) ---------------------------------------------------------------------
+// Coverage histograms (thesis 3.2): at most this many coverage bins per cell (11 by default).
+inline constexpr int kMaxCoverageBins = 16;
+// Dense grids of exploration (coverage map, planning snapshot, cost map, travel cost): at most
+// 1024 x 1024 cells = 51.2 m x 51.2 m at 5 cm. Larger maps are refused at init, never truncated.
+inline constexpr std::size_t kMaxExploreCells = std::size_t{1} << 20;
+// Frontier cells kept per decision (the rest are counted as dropped) and regions they form.
+inline constexpr std::size_t kMaxFrontierCells = 65536;
+inline constexpr std::size_t kMaxFrontierRegions = 1024;
+// Candidate viewpoints per decision (one per frontier region at least), and of those the ones
+// whose expected information gain is evaluated (ray casting is the costly part of a decision).
+inline constexpr std::size_t kMaxExploreCandidates = 256;
+inline constexpr std::size_t kMaxGainCandidates = 64;
+// Cells of one planned path (steepest descent), and targets remembered as unreachable.
+inline constexpr std::size_t kMaxPathCells = 8192;
+inline constexpr std::size_t kMaxBlacklist = 128;
+
 // --- Control loop --------------------------------------------------------------------------------
 inline constexpr std::size_t kMaxTasks = 8;
 
 // --- Memory --------------------------------------------------------------------------------------
 // The arena from which all core storage is carved at init. Virtual until touched on Linux.
-inline constexpr std::size_t kArenaBytes = std::size_t{96} << 20;
+inline constexpr std::size_t kArenaBytes = std::size_t{160} << 20;
 inline constexpr std::size_t kMaxArenaModules = 16;
 
 }  // namespace core::config

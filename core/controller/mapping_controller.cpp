@@ -19,6 +19,11 @@ Status MappingController::init(Arena& arena, const ControllerConfig& config, con
   limiter_ = VelocityLimiter(config.limits);
   follower_.set_params(config.follower);
   follower_.set_route(route);
+  pursuit_.set_params(config.pursuit);
+  if (config.planner == Planner::kExplore) {
+    const Status s = explorer_.init(arena, config.map_geometry, config.explore, devices.meter);
+    if (s != Status::kOk) return s;
+  }
   // SLAM keeps its path in the trajectory tree; only known-pose mapping needs a pose log.
   if (config.estimator == Estimator::kRbpfSlam) return rbpf_.init(arena, config.slam);
   trajectory_ = arena.carve<StampedPose>(config.max_logged_poses, "trajectory_log");
@@ -121,13 +126,19 @@ bool MappingController::integrate_known_pose() {
   stats_.beams_skipped += occupancy_.last_counts().beams_skipped;
   ++stats_.scans_integrated;
   log_pose(scan_.stamp, pose_);
+  if (config_.planner == Planner::kExplore) explorer_.integrate(scan_, pose_, config_.beams);
   return true;
 }
 
 bool MappingController::integrate_slam() {
   const UpdateResult r = rbpf_.update(scan_, {odom_.x, odom_.y, odom_.theta}, scan_.stamp);
   switch (r) {
-    case UpdateResult::kSkipped: return false;
+    case UpdateResult::kSkipped:
+      // Gated out of the filter; the coverage map still takes the scan at the current estimate,
+      // so frontiers move with every scan, not only every metre.
+      if (config_.planner != Planner::kExplore) return false;
+      explorer_.integrate(scan_, rbpf_.current_pose({odom_.x, odom_.y, odom_.theta}), config_.beams);
+      return true;
     case UpdateResult::kRefused: ++stats_.slam_updates_refused; return true;
     case UpdateResult::kRejected: ++stats_.scans_rejected; return true;
     case UpdateResult::kFirstScan:
@@ -135,6 +146,8 @@ bool MappingController::integrate_slam() {
   }
   ++stats_.scans_integrated;
   pose_ = rbpf_.current_pose({odom_.x, odom_.y, odom_.theta});
+  // The coverage map follows the estimate: the best particle's pose after its update.
+  if (config_.planner == Planner::kExplore) explorer_.integrate(scan_, pose_, config_.beams);
   return true;
 }
 
@@ -146,11 +159,33 @@ void MappingController::log_pose(hal::TimeUs stamp, const Pose2& pose) {
   }
 }
 
-bool MappingController::plan(hal::TimeUs) {
-  // The scripted tour's planning is waypoint bookkeeping; exploration (issue 5) selects targets here.
+bool MappingController::plan(hal::TimeUs now) {
   if (!have_pose_) return false;
-  follower_.advance(pose_);
-  return true;
+  if (config_.planner == Planner::kTour) {
+    follower_.advance(pose_);
+    return true;
+  }
+  pursuit_.advance(pose_);
+  const bool worked = explorer_.step(now, pose_, pursuit_.done(), blocked_);
+  blocked_ = false;
+  if (explorer_.take_new_path()) pursuit_.set_path(explorer_.path(), pose_);
+  return worked;
+}
+
+hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt) {
+  // Finished, or deciding with no path left to follow: come to rest.
+  if (explorer_.done() || pursuit_.done()) return limiter_.limit({now, 0.0, 0.0}, dt);
+  const hal::DriveCommand wanted = limiter_.limit(pursuit_.command(pose_, now), dt);
+  if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return wanted;
+  ++stats_.collision_stops;
+  limiter_.reset();
+  // The arc towards the path is blocked. Facing the path first often clears it (an obstacle
+  // beside the robot lies off the straight line); only a robot that already faces its path and
+  // is still blocked stops and asks for a new plan.
+  constexpr double kFacingPath = 0.1;  // rad
+  if (std::abs(pursuit_.heading_error(pose_)) > kFacingPath) return pursuit_.turn_command(pose_, now);
+  blocked_ = true;
+  return {now, 0.0, 0.0};
 }
 
 bool MappingController::control(hal::TimeUs now, hal::TimeUs period) {
@@ -166,7 +201,10 @@ bool MappingController::control(hal::TimeUs now, hal::TimeUs period) {
     return true;
   }
   // Steer from the freshest pose, at the control rate.
-  command_ = gate_.apply(limiter_.limit(follower_.command(pose_, now), hal::to_seconds(period)), causes);
+  const double dt = hal::to_seconds(period);
+  const hal::DriveCommand wanted = config_.planner == Planner::kExplore ? explore_command(now, dt)
+                                                                        : limiter_.limit(follower_.command(pose_, now), dt);
+  command_ = gate_.apply(wanted, causes);
   return true;
 }
 
@@ -176,7 +214,7 @@ bool MappingController::actuate(hal::TimeUs now) {
   if (devices_.led != nullptr) {
     hal::LedPattern pattern = hal::LedPattern::kSolid;
     if (stop_causes_ != kStopNone) pattern = hal::LedPattern::kFastBlink;
-    else if (follower_.done()) pattern = hal::LedPattern::kSlowBlink;
+    else if (route_done()) pattern = hal::LedPattern::kSlowBlink;
     devices_.led->write(now, pattern);
   }
   return true;

@@ -4,14 +4,18 @@
 //
 // Two estimators share the cycle: mapping with known poses (thesis ch. 2: each scan integrated at
 // the pose from the pose reference or from odometry) and Rao-Blackwellized SLAM (thesis ch. 6).
-// Exploration (issue 5) replaces the planner behind the same cycle.
+// Two planners: a scripted tour of waypoints, or autonomous exploration (thesis ch. 3), which
+// chooses its own goals and drives them with pure pursuit behind a collision check on the scan.
 #include <cstddef>
 #include <cstdint>
 #include <span>
 
+#include "core/control/collision_check.hpp"
+#include "core/control/pure_pursuit.hpp"
 #include "core/control/safety_gate.hpp"
 #include "core/control/velocity_limiter.hpp"
 #include "core/control/waypoint_follower.hpp"
+#include "core/explore/explorer.hpp"
 #include "core/map/occupancy_grid.hpp"
 #include "core/map/reflection_map.hpp"
 #include "core/memory/arena.hpp"
@@ -31,10 +35,12 @@ struct Devices {
   hal::EStopInput* estop = nullptr;             // required: a robot without one must not move
   hal::StatusLed* led = nullptr;                // optional
   hal::PoseReference* pose_reference = nullptr; // required when poses come from the reference
+  hal::MonotonicClock* meter = nullptr;         // optional: measures exploration decisions' time
 };
 
 enum class PoseSource : std::uint8_t { kReference, kOdometry };
 enum class Estimator : std::uint8_t { kKnownPoses, kRbpfSlam };
+enum class Planner : std::uint8_t { kTour, kExplore };
 
 struct ControllerConfig {
   Estimator estimator = Estimator::kKnownPoses;
@@ -46,6 +52,10 @@ struct ControllerConfig {
   BeamModelParams beams{};
   VelocityLimits limits{};
   FollowerParams follower{};
+  Planner planner = Planner::kTour;
+  ExploreParams explore{};      // kExplore: coverage map and decisions over map_geometry
+  PursuitParams pursuit{};      // kExplore: path following
+  CollisionParams collision{};  // kExplore: the scan-based check before every command
   hal::TimeUs odometry_timeout = 200'000;
   hal::TimeUs laser_timeout = 500'000;
   // A kError from the odometry read raises kStopOdometryFault until a read returns kOk (a
@@ -74,6 +84,7 @@ struct ControllerStats {
   std::uint64_t poses_dropped = 0;        // trajectory log full
   std::uint64_t drive_errors = 0;
   std::uint64_t beams_skipped = 0;
+  std::uint64_t collision_stops = 0;     // cycles in which the collision check zeroed the command
   std::uint32_t faults_seen = 0;          // union of every stop cause that ever fired
 };
 
@@ -96,7 +107,11 @@ class MappingController {
   static bool control_task(void* c, hal::TimeUs now, hal::TimeUs p) { return static_cast<MappingController*>(c)->control(now, p); }
   static bool actuate_task(void* c, hal::TimeUs now, hal::TimeUs) { return static_cast<MappingController*>(c)->actuate(now); }
 
-  bool route_done() const { return follower_.done(); }
+  // The tour is driven, or exploration has terminated.
+  bool route_done() const { return config_.planner == Planner::kExplore ? explorer_.done() : follower_.done(); }
+  Planner planner() const { return config_.planner; }
+  const Explorer& explorer() const { return explorer_; }
+  const PurePursuit& pursuit() const { return pursuit_; }
   const OccupancyGrid& occupancy() const { return occupancy_; }
   const ReflectionMap& reflection() const { return reflection_; }
   const Rbpf& slam() const { return rbpf_; }
@@ -115,6 +130,7 @@ class MappingController {
   bool current_pose(Pose2& out) const;
   bool integrate_known_pose();
   bool integrate_slam();
+  hal::DriveCommand explore_command(hal::TimeUs now, double dt);
   void log_pose(hal::TimeUs stamp, const Pose2& pose);
 
   ControllerConfig config_{};
@@ -125,6 +141,9 @@ class MappingController {
   ReflectionMap reflection_;
   Rbpf rbpf_;
   WaypointFollower follower_;
+  Explorer explorer_;
+  PurePursuit pursuit_;
+  bool blocked_ = false;  // the collision check stopped the robot since the last plan step
   VelocityLimiter limiter_;
   SafetyGate gate_;
   std::span<StampedPose> trajectory_{};

@@ -134,6 +134,24 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
       return bad("expected START:DURATION in seconds");
     }
     o.estop_presses.push_back({v[0], v[1]});
+  } else if (name == "strategy") {
+    if (value != "cl" && value != "ig" && value != "ig_win" && value != "ig_cl" && value != "count") {
+      return bad("expected cl, ig, ig_win, ig_cl or count");
+    }
+    o.strategy = value;
+  } else if (name == "alpha") {
+    if (!parse_double(value, o.alpha) || o.alpha < 0.0 || o.alpha > 1.0) return bad("expected a weight in [0, 1]");
+  } else if (name == "count-n") {
+    std::uint64_t n = 0;
+    if (!parse_u64(value, n) || n < 1 || n > 255) return bad("expected observations 1..255");
+    o.count_n = static_cast<int>(n);
+  } else if (name == "explore-pose") {
+    if (value != "slam" && value != "truth") return bad("expected slam or truth");
+    o.explore_pose = value;
+  } else if (name == "entropy-threshold") {
+    if (!parse_double(value, o.entropy_threshold) || o.entropy_threshold <= 0.0 || o.entropy_threshold > 10.0) {
+      return bad("expected nats in (0, 10]");
+    }
   } else if (name == "config") {
     o.config = value;
   } else {
@@ -255,7 +273,7 @@ const char* help_text() {
   return R"(onboard: the robot's mapping controller (Stachniss 2006 algorithms, fixed memory, deterministic)
 
 Usage:
-  onboard --hal sim --world NAME|PATH.yaml [--mode map] [options]
+  onboard --hal sim --world NAME|PATH.yaml [--mode map|slam|explore] [options]
   onboard --hal replay --log FILE [--mode slam] [options]
   onboard --hal linux --can socketcan:can0|unix:PATH --laser scip:/dev/ttyACM0[@BAUD]|sick:/dev/ttyUSB0[@BAUD]
           [--gpio gpiochip0 --estop-line N [--led-line N]] [--mode map|slam] [options]
@@ -275,9 +293,12 @@ Run:
                            map: map with known poses (default): in sim along the world's
                            scripted tour at the true pose, in replay at the log's poses.
                            slam: Rao-Blackwellized particle filter SLAM (--particles).
-                           explore and localize are not in this build yet and exit with 2.
-  --duration S             seconds to run at most (default: 300 simulated; in replay the whole
-                           log); a simulated run also ends when the tour is complete
+                           explore (sim): the robot chooses its own goals until the building
+                           is mapped, with SLAM unless --explore-pose truth.
+                           localize is not in this build yet and exits with 2.
+  --duration S             seconds to run at most (default: 300 simulated, 1800 exploring; in
+                           replay the whole log); a simulated run also ends when the tour is
+                           complete or exploration has terminated
   --seed N                 seed of every random generator (default 1); same seed, same output
   --start X,Y,THETA        initial pose in the world frame (m, m, rad); default: the world's own
   --particles N            particles for SLAM (default 30; at most the compile-time capacity)
@@ -285,6 +306,17 @@ Run:
                            matched nor marked as obstacles (default 30; GMapping's maxUrange)
   --out DIR                output folder (default: out); created if missing
   --config FILE            'name = value' lines with any of these options; flags override it
+Exploration (--mode explore; docs/exploration.md):
+  --strategy cl|ig|ig_win|ig_cl|count
+                           viewpoint selection (thesis 3.4): closest frontier, information gain,
+                           gain inside a local window, gain against cost (default ig_cl), or
+                           scan counting
+  --alpha A                ig_cl: weight of the gain against the travel cost (default 0.4)
+  --count-n N              count: a cell is explored after N observations (default 1)
+  --entropy-threshold H    a cell is explored when its coverage entropy is below H nats
+                           (default 1.0; an unobserved cell has log(11) = 2.40)
+  --explore-pose slam|truth
+                           explore with the SLAM estimate (default) or the true pose
 Simulation:
   --laser sick|hokuyo      sick: 180 deg, 181 beams, 30 m; hokuyo: 240 deg, 683 beams, 5.6 m
   --pose-source truth|odometry

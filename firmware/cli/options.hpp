@@ -34,6 +34,12 @@ struct Options {
   std::string pose_source = "truth";  // truth | odometry (map mode)
   std::string odometry_noise = "typical";  // none | typical
   std::vector<EStopPress> estop_presses;
+  // --mode explore (docs/exploration.md).
+  std::string strategy = "ig_cl";       // cl | ig | ig_win | ig_cl | count
+  double alpha = 0.4;                   // ig_cl: weight of the information gain
+  int count_n = 1;                      // count: a cell is explored after this many observations
+  std::string explore_pose = "slam";    // slam: the SLAM estimate; truth: the true pose (thesis ch. 3)
+  double entropy_threshold = 1.0;       // nats: a cell is explored below it
   bool realtime = false;
   bool world_given = false;  // --world was set (linux: the route and map frame come from it)
 

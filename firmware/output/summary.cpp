@@ -1,5 +1,6 @@
 #include "firmware/output/summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -43,6 +44,49 @@ void write_slam(JsonWriter& j, const core::Rbpf& slam) {
       .value("likelihood_evaluations", s.evaluations)
       .value("last_neff", s.last_neff)
       .end_object();
+}
+
+// The decision times' median and maximum (us); sorts a copy (after the loop).
+void write_explore(JsonWriter& j, const core::Explorer& e, const std::optional<SimFacts>& sim, double distance_m,
+                   std::uint64_t scans) {
+  const core::ExploreStats& s = e.stats();
+  std::vector<hal::TimeUs> times(e.decision_times().begin(), e.decision_times().end());
+  std::sort(times.begin(), times.end());
+  const double res = e.coverage().geometry().resolution;
+  j.begin_object("explore")
+      .value("strategy", core::to_string(e.params().selection.strategy))
+      .value("alpha", e.params().selection.alpha)
+      .value("count_n", e.params().count_n)
+      .value("entropy_threshold", e.params().entropy_threshold)
+      .value("termination", core::to_string(s.termination))
+      .value("done", e.done())
+      .value("path_length_m", distance_m)
+      .value("integrated_scans", scans)
+      .value("explored_area_m2", static_cast<double>(s.explored_cells) * res * res)
+      .value("uncertain_observed_cells", static_cast<std::uint64_t>(s.uncertain_cells))
+      .value("total_entropy_nats", s.total_entropy)
+      .value("decisions", s.decisions)
+      .value("decision_median_ms", times.empty() ? 0.0 : static_cast<double>(times[times.size() / 2]) / 1000.0)
+      .value("decision_max_ms", times.empty() ? 0.0 : static_cast<double>(times.back()) / 1000.0)
+      .value("arrivals", s.arrivals)
+      .value("blocked_replans", s.blocked_replans)
+      .value("no_progress_replans", s.no_progress_replans)
+      .value("explored_replans", s.explored_replans)
+      .value("no_path_replans", s.no_path_replans)
+      .value("blacklisted", s.blacklisted)
+      .value("blacklist_overwritten", s.blacklist_overwritten)
+      .value("candidates_dropped", s.candidates_dropped)
+      .value("frontier_cells_dropped", s.frontier_cells_dropped)
+      .value("path_truncated", s.path_truncated)
+      .value("decision_times_dropped", s.decision_times_dropped);
+  if (sim && sim->explore) {
+    const sim::ExploreScore& t = *sim->explore;
+    j.value("reachable_free_cells", static_cast<std::uint64_t>(t.reachable_free_cells))
+        .value("mapped_free_cells", static_cast<std::uint64_t>(t.mapped_free_cells))
+        .value("mapped_percent", 100.0 * t.mapped_fraction())
+        .value("cells_above_entropy_threshold", static_cast<std::uint64_t>(t.high_entropy_cells));
+  }
+  j.end_object();
 }
 
 void write_sim(JsonWriter& j, const SimFacts& s) {
@@ -281,11 +325,15 @@ bool write_summary(const std::string& path, const RunFacts& f, core::TaskTable& 
       .value("drive_errors", s.drive_errors)
       .value("map_cells_refused", s.cells_refused)
       .value("slam_updates_refused", s.slam_updates_refused)
+      .value("collision_check_stops", s.collision_stops)
       .value("trajectory_poses_dropped", s.poses_dropped);
   write_causes(j, s.faults_seen);
   j.end_object();
 
   if (c.estimator() == core::Estimator::kRbpfSlam) write_slam(j, c.slam());
+  if (c.planner() == core::Planner::kExplore) {
+    write_explore(j, c.explorer(), f.sim, f.sim ? f.sim->distance_m : 0.0, s.scans_integrated);
+  }
   if (f.sim) write_sim(j, *f.sim);
   if (f.replay) write_replay(j, *f.replay);
   if (f.linux_devices) write_linux(j, *f.linux_devices);

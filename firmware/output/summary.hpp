@@ -14,6 +14,7 @@
 #include "drivers/serial/serial_laser.hpp"
 #include "firmware/cli/options.hpp"
 #include "sim_hal/replay/carmen_parser.hpp"
+#include "sim_hal/score/explore_score.hpp"
 #include "sim_hal/score/map_score.hpp"
 
 namespace firmware {
@@ -25,6 +26,7 @@ struct SimFacts {
   sim::MapScore score{};
   core::Pose2 true_pose{};
   core::Pose2 estimated_pose{};
+  std::optional<sim::ExploreScore> explore;  // --mode explore
 };
 
 // What only a replayed log has: its parser's counts.
@@ -73,7 +75,7 @@ struct RunFacts {
   double simulated_s = 0.0;
   double wall_s = 0.0;
   std::uint64_t allocations_after_init = 0;
-  std::string end_reason;  // "tour_complete" | "duration" | "log_end"
+  std::string end_reason;  // "tour_complete" | "exploration_done" | "duration" | "log_end" | ...
   std::optional<SimFacts> sim;
   std::optional<ReplayFacts> replay;
   std::optional<LinuxFacts> linux_devices;

@@ -71,8 +71,18 @@ struct SimLoop {
   double duration_s;
   void cycle() { s.cycle(); }
   hal::TimeUs elapsed() const { return s.now(); }
-  const char* done() const { return s.tour_complete() ? "tour_complete" : nullptr; }
+  const char* done() const {
+    if (!s.tour_complete()) return nullptr;
+    return s.controller().planner() == core::Planner::kExplore ? "exploration_done" : "tour_complete";
+  }
   void progress(char* buf, std::size_t n) const {
+    if (s.controller().planner() == core::Planner::kExplore) {
+      const core::ExploreStats& e = s.controller().explorer().stats();
+      std::snprintf(buf, n, "%6.1f / %.0f s simulated, %llu decisions, %zu frontier cells, %llu scans",
+                    hal::to_seconds(s.now()), duration_s, static_cast<unsigned long long>(e.decisions),
+                    e.last_frontier_cells, static_cast<unsigned long long>(s.controller().stats().scans_integrated));
+      return;
+    }
     const auto& f = s.controller().follower();
     std::snprintf(buf, n, "%6.1f / %.0f s simulated, waypoint %zu / %zu, %llu scans", hal::to_seconds(s.now()),
                   duration_s, f.next_index(), f.size(),
@@ -119,7 +129,7 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
   if (std::string err = session.init(o, arena); !err.empty()) return {2, err};
   if (std::string err = make_dir(o.out); !err.empty()) return {1, err};
 
-  const double duration_s = o.duration_s.value_or(300.0);
+  const double duration_s = o.duration_s.value_or(o.mode == Mode::kExplore ? 1800.0 : 300.0);
   SimLoop loop{session, duration_s};
   const LoopResult r = run_loop(loop, hal::from_seconds(duration_s), o.realtime, progress);
 
@@ -131,6 +141,7 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
   truth.score = session.score();
   truth.true_pose = session.robot().base().pose();
   truth.estimated_pose = session.controller().pose();
+  if (session.controller().planner() == core::Planner::kExplore) truth.explore = session.explore_score();
   if (std::string err = write_outputs(o.out, facts, session.tasks(), session.controller(), arena); !err.empty()) {
     return {1, err};
   }

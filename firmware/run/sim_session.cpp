@@ -2,14 +2,16 @@
 
 #include <cmath>
 
+#include "firmware/run/explore_setup.hpp"
 #include "firmware/run/slam_setup.hpp"
 #include "firmware/run/task_plan.hpp"
 
 namespace firmware {
 std::string SimSession::init(const Options& o, core::Arena& arena) {
-  if (o.mode != Mode::kMap && o.mode != Mode::kSlam) {
-    return std::string("--mode ") + to_string(o.mode) + " is not available in this build yet (map or slam)";
+  if (o.mode != Mode::kMap && o.mode != Mode::kSlam && o.mode != Mode::kExplore) {
+    return std::string("--mode ") + to_string(o.mode) + " is not available in this build yet (map, slam or explore)";
   }
+  const bool explore = o.mode == Mode::kExplore;
   if (std::string err = load_scenario(o, scenario_); !err.empty()) return err;
   core::GridGeometry map_geometry;
   if (std::string err = map_geometry_for(scenario_.geometry, map_geometry); !err.empty()) return err;
@@ -38,14 +40,24 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
   // Known-pose mapping keeps one map: a patch for every patch of its extent suffices.
   cc.patch_pool_size = static_cast<std::size_t>(map_geometry.width / core::config::kPatchSide) *
                        static_cast<std::size_t>(map_geometry.height / core::config::kPatchSide);
-  if (o.mode == Mode::kSlam) {
+  if (o.mode == Mode::kSlam || (explore && o.explore_pose == "slam")) {
     // SLAM maps in the world's grid, starting at the start pose, so the result can be scored.
     cc.estimator = core::Estimator::kRbpfSlam;
     cc.slam = slam_params(o, scenario_.start, std::fmin(o.usable_range, rc.laser.range_max));
     cc.slam.map_geometry = map_geometry;
     cc.slam.beams.laser_mount = rc.laser.mount;
   }
-  if (core::Status s = controller_.init(arena, cc, robot_.devices(), scenario_.tour); s != core::Status::kOk) {
+  if (explore) {
+    cc.planner = core::Planner::kExplore;
+    cc.explore = explore_params(o, rc.base.robot_radius);
+    cc.collision.robot_radius = rc.base.robot_radius;
+    cc.collision.max_decel = cc.limits.max_accel;
+    // The tour is the world's, not the robot's: exploring starts with no route.
+  }
+  core::Devices devices = robot_.devices();
+  devices.meter = &wall_;
+  const std::span<const core::Waypoint> route = explore ? std::span<const core::Waypoint>{} : scenario_.tour;
+  if (core::Status s = controller_.init(arena, cc, devices, route); s != core::Status::kOk) {
     return std::string("controller init failed: ") + core::to_string(s);
   }
   if (core::Status s = build_task_table(arena, controller_, tasks_); s != core::Status::kOk) {
@@ -60,13 +72,23 @@ void SimSession::cycle() {
   tasks_.run_cycle(robot_.now(), wall_);
 }
 
-sim::MapScore SimSession::score() const {
+std::function<core::CellClass(core::CellIndex)> SimSession::classifier() const {
   if (controller_.estimator() == core::Estimator::kRbpfSlam) {
     const core::SlamMap& m = controller_.slam().map(controller_.slam().best_particle());
-    return sim::score_map(scenario_.view(), seen_, [&m](core::CellIndex c) { return m.classify(c); });
+    return [&m](core::CellIndex c) { return m.classify(c); };
   }
   const core::OccupancyGrid& g = controller_.occupancy();
-  return sim::score_map(scenario_.view(), seen_, [&g](core::CellIndex c) { return g.classify(c); });
+  return [&g](core::CellIndex c) { return g.classify(c); };
+}
+
+sim::MapScore SimSession::score() const { return sim::score_map(scenario_.view(), seen_, classifier()); }
+
+sim::ExploreScore SimSession::explore_score() const {
+  const core::CoverageMap& coverage = controller_.explorer().coverage();
+  const double threshold = controller_.explorer().params().entropy_threshold;
+  return sim::score_exploration(scenario_.view(), scenario_.start, robot_.config().base.robot_radius, classifier(), [&](core::CellIndex c) {
+    return coverage.entropy(c) >= threshold;
+  });
 }
 
 bool SimSession::tour_complete() const {

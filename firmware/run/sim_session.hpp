@@ -2,6 +2,7 @@
 // One simulated robot with its controller and task table, composed exactly as the onboard binary
 // runs it. The binary drives it to the end of the run; tests drive it cycle by cycle.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "firmware/cli/options.hpp"
 #include "firmware/run/scenario.hpp"
 #include "sim_hal/robot/sim_robot.hpp"
+#include "sim_hal/score/explore_score.hpp"
 #include "sim_hal/score/map_score.hpp"
 
 namespace firmware {
@@ -29,6 +31,8 @@ class SimSession {
   hal::TimeUs now() const { return robot_.now(); }
   // The estimator's map scored against the world (SLAM: the best particle's map).
   sim::MapScore score() const;
+  // --mode explore: how much of the reachable free space the map holds (after the loop).
+  sim::ExploreScore explore_score() const;
 
   sim::SimRobot& robot() { return robot_; }
   core::MappingController& controller() { return controller_; }
@@ -36,6 +40,9 @@ class SimSession {
   const Scenario& scenario() const { return scenario_; }
 
  private:
+  // The estimator's map as cell classes (SLAM: the best particle's).
+  std::function<core::CellClass(core::CellIndex)> classifier() const;
+
   Scenario scenario_;
   std::vector<std::uint8_t> seen_;
   sim::SimRobot robot_;

@@ -37,7 +37,7 @@ TEST_CASE("the full control loop allocates nothing after init", "[loop][alloc]")
     CHECK(allocations == 0);
     CHECK(h.session->controller().stats().scans_integrated >= 290);
     CHECK(h.session->tasks().stats(0).runs == 3000);
-    CHECK(h.session->tasks().stats(2).runs == 300);  // the 10 Hz planner
+    CHECK(h.session->tasks().stats(2).runs == 3000);  // the planner steps every cycle
   }
 }
 

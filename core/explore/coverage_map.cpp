@@ -1,0 +1,277 @@
+#include "core/explore/coverage_map.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <type_traits>
+
+namespace core {
+namespace {
+constexpr const char* kModule = "coverage_map";
+constexpr std::size_t kLanes = config::kMaxCoverageBins;
+static_assert(kLanes == 16, "with_lanes dispatches on 4, 8, 12 or 16 lanes");
+using Lanes = std::array<float, kLanes>;
+
+// The numerical kernels work on the first N lanes of a Lanes, N = bins rounded up to a multiple
+// of 4 (lanes past the bins are 0 or multiplied by 0), in fixed-width loops over local arrays:
+// the compiler vectorises those at -O2, and 11 bins cost 3 vectors, not 4.
+
+// Four partial sums: a serial float sum is a chain of dependent adds the compiler may not
+// reorder on its own.
+template <std::size_t N>
+float lane_sum(const Lanes& x) {
+  std::array<float, 4> s{};
+  for (std::size_t j = 0; j < N; j += 4) {
+    for (std::size_t k = 0; k < 4; ++k) s[k] += x[j + k];
+  }
+  return (s[0] + s[2]) + (s[1] + s[3]);
+}
+
+// x ln x of every lane, 0 for x = 0. The logarithm is Cephes' logf (~1e-7 relative error),
+// written out because std::log was most of the cost of an update and this loop vectorises.
+template <std::size_t N>
+Lanes x_log_x(const Lanes& x) {
+  Lanes out;
+  for (std::size_t i = 0; i < N; ++i) {
+    // x = (1 + f) 2^e with 1 + f in [sqrt(1/2), sqrt(2)), which keeps the polynomial's argument
+    // small; integer arithmetic only (musl's logf reduction), so the loop has no branch.
+    const std::uint32_t bits = std::bit_cast<std::uint32_t>(x[i]);
+    const std::uint32_t offset = bits - 0x3F3504F3u;  // the bits of sqrt(1/2)
+    const float e = static_cast<float>(static_cast<std::int32_t>(offset) >> 23);
+    const float f = std::bit_cast<float>(bits - (offset & 0xFF800000u)) - 1.0f;
+    const float z = f * f;
+    // ln(1 + f) = f - z / 2 + f z P(f); P in Estrin's scheme, a shorter dependency chain than Horner's.
+    const float p01 = 3.3333331174e-1f - 2.4999993993e-1f * f;
+    const float p23 = 2.0000714765e-1f - 1.6668057665e-1f * f;
+    const float p45 = 1.4249322787e-1f - 1.2420140846e-1f * f;
+    const float p67 = 1.1676998740e-1f - 1.1514610310e-1f * f;
+    const float z2 = z * z;
+    const float poly = (p01 + p23 * z) + z2 * ((p45 + p67 * z) + z2 * 7.0376836292e-2f);
+    // ln 2 = 0.693359375 - 2.12194440e-4: the first part is exact in float.
+    const float ln = f + (poly * f * z - 0.5f * z - 2.12194440e-4f * e) + 0.693359375f * e;
+    out[i] = x[i] * ln;
+  }
+  return out;
+}
+
+// The posterior of `prior` under the likelihood (1 - u) gauss + u, with every bin held at the
+// floor, renormalised into `post`; its entropy into `entropy`. False (nothing written) when no
+// bin had any likelihood left, which only a tiny sigma with no uniform term can do.
+template <std::size_t N>
+bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, float u, Lanes& post, float& entropy) {
+  const float w = 1.0f - u;
+  Lanes p;
+  for (std::size_t i = 0; i < N; ++i) p[i] = prior[i] * (w * gauss[i] + u * active[i]);
+  const float sum = lane_sum<N>(p);
+  if (!(sum > 0.0f)) return false;
+  const float inv_sum = 1.0f / sum;
+  for (std::size_t i = 0; i < N; ++i) p[i] = std::max(p[i] * inv_sum, CoverageMap::kBinFloor * active[i]);
+  // The floor added total - 1 <= bins * 1e-6: the entropy of p / total is
+  // ln(total) - sum p ln p / total, and ln(total) = total - 1 to within 1e-10.
+  const float total = lane_sum<N>(p);
+  const float inv_total = 1.0f / total;
+  entropy = (total - 1.0f) - inv_total * lane_sum<N>(x_log_x<N>(p));
+  for (std::size_t i = 0; i < N; ++i) post[i] = p[i] * inv_total;
+  return true;
+}
+
+template <std::size_t N>
+float expected_coverage(const float* cell, const Lanes& coverage) {
+  Lanes m;
+  for (std::size_t i = 0; i < N; ++i) m[i] = cell[i] * coverage[i];
+  return lane_sum<N>(m);
+}
+
+// Calls f(std::integral_constant<std::size_t, N>) for the lane count the map uses.
+template <typename F>
+auto with_lanes(std::size_t lanes, F&& f) {
+  switch (lanes) {
+    case 4: return f(std::integral_constant<std::size_t, 4>{});
+    case 8: return f(std::integral_constant<std::size_t, 8>{});
+    case 12: return f(std::integral_constant<std::size_t, 12>{});
+    default: return f(std::integral_constant<std::size_t, 16>{});
+  }
+}
+
+double distance(const GridGeometry& g, CellIndex c, double x, double y) {
+  const double dx = g.cell_center_x(c.x) - x;
+  const double dy = g.cell_center_y(c.y) - y;
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+bool usable_distance(double d) { return d >= 0.0 && d <= 1e9; }  // false for NaN and inf
+}  // namespace
+
+double occupancy_entropy(double p) {
+  if (!(p > 0.0 && p < 1.0)) return 0.0;
+  return -p * std::log(p) - (1.0 - p) * std::log(1.0 - p);
+}
+
+CoverageMap::CoverageMap() : max_entropy_(static_cast<float>(std::log(bins_))) {}
+
+Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoverageParams& p) {
+  geometry_ = {};
+  probs_ = {};
+  entropy_ = {};
+  observed_ = {};
+  const bool valid = p.bins >= 2 && p.bins <= config::kMaxCoverageBins && std::isfinite(p.sigma) && p.sigma > 0.0 &&
+                     p.uniform_base >= 0.0 && p.uniform_base <= 1.0 && p.uniform_per_m >= 0.0 &&
+                     std::isfinite(p.uniform_per_m) && p.uniform_max >= 0.0 && p.uniform_max <= 1.0;
+  if (!valid || g.width <= 0 || g.height <= 0 || !(g.resolution > 0.0) || !std::isfinite(g.resolution)) {
+    return Status::kInvalidArgument;
+  }
+  const std::size_t cells = static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height);
+  if (cells > config::kMaxExploreCells) return Status::kCapacityExceeded;
+  const auto bins = static_cast<std::size_t>(p.bins);
+  std::span<float> probs = arena.carve<float>(cells * bins + kLanes, kModule);
+  std::span<float> entropy = arena.carve<float>(cells, kModule);
+  std::span<std::uint8_t> observed = arena.carve<std::uint8_t>(cells, kModule);
+  if (probs.empty() || entropy.empty() || observed.empty()) return Status::kCapacityExceeded;
+
+  params_ = p;
+  bins_ = p.bins;
+  lanes_ = (bins + 3) / 4 * 4;
+  max_entropy_ = static_cast<float>(std::log(p.bins));
+  std::fill(probs.begin(), probs.end() - kLanes, 1.0f / static_cast<float>(p.bins));
+  std::fill(probs.end() - kLanes, probs.end(), 0.0f);
+  std::fill(entropy.begin(), entropy.end(), static_cast<float>(max_entropy_));
+  std::fill(observed.begin(), observed.end(), std::uint8_t{0});
+  probs_ = probs;
+  entropy_ = entropy;
+  observed_ = observed;
+  active_ = {};
+  coverage_ = {};
+  for (std::size_t i = 0; i < bins; ++i) {
+    active_[i] = 1.0f;
+    coverage_[i] = static_cast<float>(static_cast<double>(i) / static_cast<double>(bins - 1));
+  }
+  // Not through gaussian(), which answers obs 0 and 1 from these tables.
+  const double norm = 1.0 / (p.sigma * std::sqrt(2.0 * std::numbers::pi));
+  for (std::size_t obs = 0; obs < 2; ++obs) {
+    gauss_[obs] = {};
+    for (std::size_t i = 0; i < bins; ++i) {
+      const double dc = static_cast<double>(coverage_[i]) - static_cast<double>(obs);
+      gauss_[obs][i] = static_cast<float>(norm * std::exp(-dc * dc / (2.0 * p.sigma * p.sigma)));
+    }
+  }
+  geometry_ = g;
+  return Status::kOk;
+}
+
+bool CoverageMap::gaussian(double obs, Bins& out) const {
+  if (!std::isfinite(obs)) return false;
+  obs = std::clamp(obs, 0.0, 1.0);
+  if (obs == 0.0 || obs == 1.0) {
+    out = gauss_[obs == 0.0 ? 0 : 1];
+    return true;
+  }
+  const double sigma = params_.sigma;
+  const double norm = 1.0 / (sigma * std::sqrt(2.0 * std::numbers::pi));
+  out = {};
+  for (std::size_t i = 0; i < static_cast<std::size_t>(bins_); ++i) {
+    const double dc = static_cast<double>(coverage_[i]) - obs;
+    out[i] = static_cast<float>(norm * std::exp(-dc * dc / (2.0 * sigma * sigma)));
+  }
+  return true;
+}
+
+float CoverageMap::uniform_weight(double d) const {
+  return static_cast<float>(std::min(params_.uniform_max, params_.uniform_base + params_.uniform_per_m * d));
+}
+
+float CoverageMap::update(const float* cell, const Bins& gauss, float u, float* out) const {
+  Lanes post;
+  float h = 0.0f;
+  const bool updated = with_lanes(lanes_, [&](auto n) { return posterior<n>(cell, gauss, active_, u, post, h); });
+  if (!updated) {
+    post = {};
+    std::copy_n(cell, bins_, post.begin());
+    h = -lane_sum<kLanes>(x_log_x<kLanes>(post));
+  }
+  std::copy_n(post.begin(), bins_, out);
+  // Rounding must not make a cell look more uncertain than an unobserved one.
+  return std::clamp(h, 0.0f, static_cast<float>(max_entropy_));
+}
+
+void CoverageMap::observe_at(CellIndex c, const Bins& gauss, double d) {
+  if (!geometry_.contains(c) || !usable_distance(d)) return;
+  const std::size_t i = index(c);
+  float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
+  entropy_[i] = update(cell, gauss, uniform_weight(d), cell);
+  if (observed_[i] != UINT8_MAX) ++observed_[i];
+}
+
+void CoverageMap::observe(CellIndex c, double observed_coverage, double distance_m) {
+  Bins gauss;
+  if (gaussian(observed_coverage, gauss)) observe_at(c, gauss, distance_m);
+}
+
+double CoverageMap::entropy_after(CellIndex c, double observed_coverage, double d) const {
+  Bins gauss;
+  if (!geometry_.contains(c) || !usable_distance(d) || !gaussian(observed_coverage, gauss)) return entropy(c);
+  Bins scratch;
+  return update(probs_.data() + index(c) * static_cast<std::size_t>(bins_), gauss, uniform_weight(d), scratch.data());
+}
+
+void CoverageMap::integrate(const hal::LaserScan& scan, const Pose2& robot_pose, const BeamModelParams& beams) {
+  const Pose2 sensor = compose(robot_pose, beams.laser_mount);
+  const auto d = [&](CellIndex c) { return distance(geometry_, c, sensor.x, sensor.y); };
+  last_counts_ = for_each_beam_cell(
+      scan, robot_pose, geometry_, beams, [&](CellIndex c) { observe_at(c, gauss_[0], d(c)); },
+      [&](CellIndex c, double, double) { observe_at(c, gauss_[1], d(c)); });
+}
+
+double CoverageMap::entropy(CellIndex c) const {
+  return geometry_.contains(c) ? static_cast<double>(entropy_[index(c)]) : max_entropy_;
+}
+
+CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
+  if (!geometry_.contains(c) || !usable_distance(d)) {
+    const double h = entropy(c);
+    return {h, mean_coverage(c), h, h};
+  }
+  const std::size_t i = index(c);
+  const float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
+  const float u = uniform_weight(d);
+  Bins scratch;
+  const float passed = update(cell, gauss_[0], u, scratch.data());
+  const float endpoint = update(cell, gauss_[1], u, scratch.data());
+  return {entropy_[i], mean_of(cell), passed, endpoint};
+}
+
+float CoverageMap::mean_of(const float* cell) const {
+  return with_lanes(lanes_, [&](auto n) { return expected_coverage<n>(cell, coverage_); });
+}
+
+double CoverageMap::mean_coverage(CellIndex c) const {
+  if (!geometry_.contains(c)) return 0.5;
+  return mean_of(probs_.data() + index(c) * static_cast<std::size_t>(bins_));
+}
+
+double CoverageMap::ml_coverage(CellIndex c) const {
+  if (!geometry_.contains(c)) return 0.0;
+  const float* cell = probs_.data() + index(c) * static_cast<std::size_t>(bins_);
+  int best = 0;
+  for (int i = 1; i < bins_; ++i) {
+    if (cell[i] > cell[best]) best = i;
+  }
+  return static_cast<double>(best) / (bins_ - 1);
+}
+
+std::uint8_t CoverageMap::observations(CellIndex c) const {
+  return geometry_.contains(c) ? observed_[index(c)] : std::uint8_t{0};
+}
+
+std::span<const float> CoverageMap::histogram(CellIndex c) const {
+  if (!geometry_.contains(c)) return {};
+  return probs_.subspan(index(c) * static_cast<std::size_t>(bins_), static_cast<std::size_t>(bins_));
+}
+
+std::size_t CoverageMap::cells_above_entropy(double threshold) const {
+  return static_cast<std::size_t>(
+      std::count_if(entropy_.begin(), entropy_.end(), [&](float h) { return static_cast<double>(h) > threshold; }));
+}
+
+}  // namespace core

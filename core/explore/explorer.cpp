@@ -1,0 +1,406 @@
+#include "core/explore/explorer.hpp"
+
+#include <cmath>
+
+namespace core {
+namespace {
+
+// Finished decisions whose execution time is kept for the statistics (about 2 h at one per s).
+constexpr std::size_t kMaxDecisionTimes = 8192;
+
+}  // namespace
+
+Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreParams& params,
+                      hal::MonotonicClock* meter) {
+  if (geometry.width <= 0 || geometry.height <= 0) return Status::kInvalidArgument;
+  const std::size_t cells = static_cast<std::size_t>(geometry.width) * static_cast<std::size_t>(geometry.height);
+  if (cells > config::kMaxExploreCells) return Status::kCapacityExceeded;
+  if (params.count_n < 1 || params.count_n > 255 || !(params.entropy_threshold > 0.0) ||
+      params.rows_per_step < 1 || params.expansions_per_step < 1 || params.gains_per_step < 1 ||
+      params.stall_period <= 0 || !(params.candidate_spacing > 0.0) || !(params.blacklist_radius >= 0.0)) {
+    return Status::kInvalidArgument;
+  }
+  params_ = params;
+  meter_ = meter;
+  // The planning grid: blocks of plan_block x plan_block coverage cells, aligned with the map.
+  const int f = params.plan_block;
+  if (f < 1 || f > 8) return Status::kInvalidArgument;
+  plan_ = {geometry.origin_x, geometry.origin_y, geometry.resolution * f, (geometry.width + f - 1) / f,
+           (geometry.height + f - 1) / f};
+  Status s = coverage_.init(arena, geometry, params.coverage);
+  if (s != Status::kOk) return s;
+  const std::size_t plan_cells = static_cast<std::size_t>(plan_.width) * static_cast<std::size_t>(plan_.height);
+  occupancy_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
+  explored_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
+  simplified_ = arena.carve<int>(config::kMaxWaypoints + 1, "explore_path");
+  decision_us_ = arena.carve<hal::TimeUs>(kMaxDecisionTimes, "explore_path");
+  if (occupancy_cells_.empty() || explored_cells_.empty() || simplified_.empty() || decision_us_.empty()) {
+    return Status::kCapacityExceeded;
+  }
+  occupancy_grid_ = {plan_.width, plan_.height, plan_.resolution, occupancy_cells_};
+  explored_grid_ = {plan_.width, plan_.height, plan_.resolution, explored_cells_};
+  if ((s = cost_map_.init(arena, plan_cells)) != Status::kOk) return s;
+  if ((s = travel_.init(arena, plan_cells)) != Status::kOk) return s;
+  return frontiers_.init(arena, plan_cells);
+}
+
+void Explorer::integrate(const hal::LaserScan& scan, const Pose2& pose, const BeamModelParams& beams) {
+  coverage_.integrate(scan, pose, beams);
+  have_scan_ = true;
+}
+
+double Explorer::cell_x(int index) const { return plan_.cell_center_x(index % plan_.width); }
+double Explorer::cell_y(int index) const { return plan_.cell_center_y(index / plan_.width); }
+
+bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blocked) {
+  now_ = now;
+  switch (state_) {
+    case ExploreState::kDone: return false;
+    case ExploreState::kWaiting:
+      if (!have_scan_) return false;
+      start_decision(pose, ReplanCause::kStart);
+      break;
+    case ExploreState::kDriving: {
+      const double d = std::hypot(target_.x - pose.x, target_.y - pose.y);
+      if (d < best_distance_ - params_.progress_distance) {
+        best_distance_ = d;
+        last_progress_ = now;
+      }
+      if (path_done) {
+        ++stats_.arrivals;
+        // A target still unexplored after the robot stood on it cannot be explored from there.
+        if (!path_truncated_) blacklist(target_.x, target_.y);
+        start_decision(pose, ReplanCause::kArrived);
+      } else if (blocked) {
+        ++stats_.blocked_replans;
+        if (++blocked_count_ >= params_.max_blocked) blacklist(target_.x, target_.y);
+        start_decision(pose, ReplanCause::kBlocked);
+      } else if (now - last_progress_ > params_.no_progress_timeout) {
+        ++stats_.no_progress_replans;
+        blacklist(target_.x, target_.y);
+        start_decision(pose, ReplanCause::kNoProgress);
+      } else if (!needs_gain(params_.selection.strategy) && target_explored()) {
+        ++stats_.explored_replans;
+        start_decision(pose, ReplanCause::kTargetExplored);
+      } else {
+        return false;
+      }
+      break;
+    }
+    case ExploreState::kDeciding: break;
+  }
+  const hal::TimeUs t0 = meter_ != nullptr ? meter_->now() : 0;
+  run_phase(pose);
+  if (meter_ != nullptr) decision_elapsed_ += meter_->now() - t0;
+  if (state_ != ExploreState::kDeciding) record_decision_time();
+  return true;
+}
+
+void Explorer::start_decision(const Pose2&, ReplanCause) {
+  state_ = ExploreState::kDeciding;
+  phase_ = Phase::kSnapshot;
+  snapshot_row_ = 0;
+  snapshot_entropy_ = 0.0;
+  snapshot_explored_ = 0;
+  snapshot_uncertain_ = 0;
+  decision_elapsed_ = 0;
+}
+
+void Explorer::run_phase(const Pose2& pose) {
+  switch (phase_) {
+    case Phase::kSnapshot:
+      snapshot_rows();
+      if (snapshot_row_ >= plan_.height) {
+        stats_.total_entropy = snapshot_entropy_;
+        stats_.explored_cells = snapshot_explored_;
+        stats_.uncertain_cells = snapshot_uncertain_;
+        (void)cost_map_.begin(occupancy_grid_, params_.cost);
+        phase_ = Phase::kCostMap;
+      }
+      return;
+    case Phase::kCostMap:
+      if (cost_map_.step(params_.rows_per_step)) phase_ = Phase::kFrontiers;
+      return;
+    case Phase::kFrontiers: {
+      (void)frontiers_.find(explored_grid_, params_.frontier);
+      stats_.last_frontier_cells = frontiers_.cells().size();
+      stats_.last_frontier_regions = frontiers_.regions().size();
+      stats_.frontier_cells_dropped += frontiers_.dropped_cells();
+      const CellIndex start = plan_.cell_of(pose.x, pose.y);
+      const int start_index = plan_.contains(start) ? start.y * plan_.width + start.x : -1;
+      // A robot inside the inflated ring plans from the nearest passable cell (TravelCost::begin).
+      if (start_index >= 0) (void)travel_.begin(cost_map_, start_index);
+      if (start_index < 0 || travel_.start() < 0) {
+        // No passable cell near the robot: nothing is reachable from here.
+        candidates_.clear();
+        phase_ = Phase::kChoose;
+        return;
+      }
+      phase_ = Phase::kTravel;
+      return;
+    }
+    case Phase::kTravel:
+      if (travel_.step(params_.expansions_per_step)) phase_ = Phase::kCandidates;
+      return;
+    case Phase::kCandidates:
+      collect_candidates(pose);
+      next_gain_ = 0;
+      phase_ = needs_gain(params_.selection.strategy) ? Phase::kGains : Phase::kChoose;
+      return;
+    case Phase::kGains:
+      for (int i = 0; i < params_.gains_per_step && next_gain_ < candidates_.size(); ++i, ++next_gain_) {
+        Candidate& c = candidates_[next_gain_];
+        c.gain = expected_information_gain(coverage_, c.x, c.y, params_.gain);
+      }
+      if (next_gain_ >= candidates_.size()) phase_ = Phase::kChoose;
+      return;
+    case Phase::kChoose: finish_decision(pose); return;
+  }
+}
+
+bool Explorer::certain(CellIndex c) const {
+  if (params_.selection.strategy == Strategy::kScanCount) return coverage_.observations(c) >= params_.count_n;
+  return coverage_.observations(c) > 0 && coverage_.entropy(c) < params_.entropy_threshold;
+}
+
+// A planning cell summarises its block of coverage cells conservatively: occupancy is the
+// highest mean coverage among the observed cells (unknown if none is observed); for the
+// frontiers, the block is explored as soon as one of its cells is, with the highest coverage
+// among the explored ones, so a wall seen from one side does not turn into a frontier.
+void Explorer::snapshot_rows() {
+  const GridGeometry& g = coverage_.geometry();
+  const int f = params_.plan_block;
+  const double max_entropy = coverage_.max_entropy();
+  const int end = snapshot_row_ + params_.rows_per_step < plan_.height ? snapshot_row_ + params_.rows_per_step
+                                                                        : plan_.height;
+  for (int py = snapshot_row_; py < end; ++py) {
+    for (int px = 0; px < plan_.width; ++px) {
+      double seen_max = -1.0, certain_max = -1.0;
+      for (int y = py * f; y < (py + 1) * f && y < g.height; ++y) {
+        for (int x = px * f; x < (px + 1) * f && x < g.width; ++x) {
+          const CellIndex c{x, y};
+          if (coverage_.observations(c) == 0) {
+            snapshot_entropy_ += max_entropy;
+            continue;
+          }
+          const double p = coverage_.mean_coverage(c);
+          const double h = coverage_.entropy(c);
+          snapshot_entropy_ += h;
+          if (h < params_.entropy_threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
+          if (p > seen_max) seen_max = p;
+          if (certain(c) && p > certain_max) certain_max = p;
+        }
+      }
+      const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(plan_.width) + static_cast<std::size_t>(px);
+      occupancy_cells_[i] = seen_max < 0.0 ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(seen_max * 200.0));
+      explored_cells_[i] = certain_max < 0.0 ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(certain_max * 200.0));
+    }
+  }
+  snapshot_row_ = end;
+}
+
+bool Explorer::block_explored(int px, int py) const {
+  const GridGeometry& g = coverage_.geometry();
+  const int f = params_.plan_block;
+  for (int y = py * f; y < (py + 1) * f && y < g.height; ++y) {
+    for (int x = px * f; x < (px + 1) * f && x < g.width; ++x) {
+      if (certain({x, y})) return true;
+    }
+  }
+  return false;
+}
+
+bool Explorer::blacklisted(double x, double y) const {
+  const double r2 = params_.blacklist_radius * params_.blacklist_radius;
+  for (const Waypoint& b : blacklist_) {
+    const double dx = b.x - x, dy = b.y - y;
+    if (dx * dx + dy * dy <= r2) return true;
+  }
+  return false;
+}
+
+void Explorer::blacklist(double x, double y) {
+  ++stats_.blacklisted;
+  if (!blacklist_.full()) {
+    (void)blacklist_.push_back({x, y});
+    return;
+  }
+  // Full: the oldest entry makes room, so recent failures always count.
+  ++stats_.blacklist_overwritten;
+  blacklist_[blacklist_next_] = {x, y};
+  blacklist_next_ = (blacklist_next_ + 1) % blacklist_.size();
+}
+
+int Explorer::reachable_viewpoint_near(int cell) const {
+  const int r = static_cast<int>(std::ceil(params_.viewpoint_search / plan_.resolution));
+  const int cx = cell % plan_.width, cy = cell / plan_.width;
+  int best = -1;
+  float best_value = 0.0f;
+  for (int y = cy - r; y <= cy + r; ++y) {
+    if (y < 0 || y >= plan_.height) continue;
+    for (int x = cx - r; x <= cx + r; ++x) {
+      if (x < 0 || x >= plan_.width || (x - cx) * (x - cx) + (y - cy) * (y - cy) > r * r) continue;
+      const int i = y * plan_.width + x;
+      if (!travel_.reachable(i)) continue;
+      const float v = travel_.value(i);
+      if (best < 0 || v < best_value) {
+        best = i;
+        best_value = v;
+      }
+    }
+  }
+  return best;
+}
+
+bool Explorer::add_candidate(int cell, const Pose2& pose) {
+  int view = travel_.reachable(cell) ? cell : reachable_viewpoint_near(cell);
+  if (view < 0) return false;
+  const double x = cell_x(view), y = cell_y(view);
+  if (blacklisted(x, y)) return false;
+  if (candidates_.full()) {
+    ++stats_.candidates_dropped;
+    return false;
+  }
+  Candidate c;
+  c.cell = view;
+  c.x = x;
+  c.y = y;
+  c.travel_cost = travel_.value(view);
+  c.distance = std::hypot(x - pose.x, y - pose.y);
+  frontier_of_[candidates_.size()] = cell;
+  (void)candidates_.push_back(c);
+  return true;
+}
+
+void Explorer::collect_candidates(const Pose2& pose) {
+  candidates_.clear();
+  const std::span<const int> cells = frontiers_.cells();
+  const std::span<const FrontierRegion> regions = frontiers_.regions();
+  if (!needs_gain(params_.selection.strategy)) {
+    // The closest strategies need one candidate per region: its cheapest reachable cell.
+    for (const FrontierRegion& r : regions) {
+      int best = -1;
+      for (int k = r.first; k < r.first + r.count; ++k) {
+        const int c = cells[static_cast<std::size_t>(k)];
+        if (!travel_.reachable(c) || blacklisted(cell_x(c), cell_y(c))) continue;
+        if (best < 0 || travel_.value(c) < travel_.value(best)) best = c;
+      }
+      (void)add_candidate(best >= 0 ? best : r.representative, pose);
+    }
+    stats_.last_candidates = candidates_.size();
+    return;
+  }
+  // Viewpoints every `candidate_spacing` metres of frontier, thinned evenly to the capacity.
+  const int spacing = static_cast<int>(std::lround(params_.candidate_spacing / plan_.resolution));
+  int stride = spacing < 1 ? 1 : spacing;
+  std::size_t wanted = 0;
+  for (const FrontierRegion& r : regions) wanted += static_cast<std::size_t>((r.count + stride - 1) / stride);
+  if (wanted > config::kMaxGainCandidates) {
+    stride = static_cast<int>((static_cast<std::size_t>(stride) * wanted + config::kMaxGainCandidates - 1) /
+                              config::kMaxGainCandidates);
+  }
+  for (const FrontierRegion& r : regions) {
+    // Each region's cheapest cell (CL's candidate), so gain strategies can choose what CL would.
+    int cheapest = -1;
+    for (int k = r.first; k < r.first + r.count; ++k) {
+      const int c = cells[static_cast<std::size_t>(k)];
+      if (travel_.reachable(c) && (cheapest < 0 || travel_.value(c) < travel_.value(cheapest))) cheapest = c;
+    }
+    if (cheapest >= 0) (void)add_candidate(cheapest, pose);
+    // Start half a stride in, so a short region is represented by its middle.
+    const int offset = r.count > stride ? stride / 2 : r.count / 2;
+    for (int k = r.first + offset; k < r.first + r.count; k += stride) {
+      (void)add_candidate(cells[static_cast<std::size_t>(k)], pose);
+    }
+  }
+  stats_.last_candidates = candidates_.size();
+}
+
+void Explorer::finish_decision(const Pose2& pose) {
+  ++stats_.decisions;
+  // "No longer changing": compare with the total entropy one stall period ago.
+  if (checkpoint_entropy_ < 0.0) {
+    checkpoint_entropy_ = stats_.total_entropy;
+    checkpoint_time_ = now_;
+  } else if (now_ - checkpoint_time_ >= params_.stall_period) {
+    if (checkpoint_entropy_ - stats_.total_entropy <= params_.stall_fraction * checkpoint_entropy_) {
+      stats_.termination = Termination::kEntropyNotChanging;
+      state_ = ExploreState::kDone;
+      path_.clear();
+      new_path_ = true;
+      return;
+    }
+    checkpoint_entropy_ = stats_.total_entropy;
+    checkpoint_time_ = now_;
+  }
+  while (true) {
+    const int chosen = select_viewpoint(candidates_.span(), params_.selection);
+    if (chosen < 0) {
+      const CellIndex here = plan_.cell_of(pose.x, pose.y);
+      if (frontiers_.cells().empty() && plan_.contains(here) && !block_explored(here.x, here.y)) {
+        // Not even the robot's own cell is explored yet (the first scans): look again after the
+        // next scan. A map that never becomes certain ends as "entropy not changing".
+        have_scan_ = false;
+        state_ = ExploreState::kWaiting;
+        return;
+      }
+      stats_.termination = frontiers_.cells().empty() ? Termination::kExplored : Termination::kNoReachableTarget;
+      state_ = ExploreState::kDone;
+      path_.clear();
+      new_path_ = true;
+      return;
+    }
+    const Candidate c = candidates_[static_cast<std::size_t>(chosen)];
+    const int frontier_cell = frontier_of_[static_cast<std::size_t>(chosen)];
+    if (travel_.path_to(c.cell, path_cells_) == Status::kOk) {
+      const std::size_t kept = simplify_path(path_cells_, cost_map_, simplified_);
+      path_truncated_ = kept > config::kMaxWaypoints;
+      if (path_truncated_) ++stats_.path_truncated;
+      const std::size_t n = path_truncated_ ? config::kMaxWaypoints : kept;
+      path_.clear();
+      const int start_cell = path_cells_.empty() ? -1 : path_cells_[0];
+      for (std::size_t i = 0; i < n; ++i) {
+        if (i == 0 && simplified_[i] == start_cell && n > 1) continue;  // the robot stands there
+        (void)path_.push_back({cell_x(simplified_[i]), cell_y(simplified_[i])});
+      }
+      if (c.cell != target_cell_) blocked_count_ = 0;
+      target_cell_ = c.cell;
+      target_frontier_ = frontier_cell;
+      target_ = {c.x, c.y};
+      best_distance_ = std::hypot(c.x - pose.x, c.y - pose.y);
+      last_progress_ = now_;
+      state_ = ExploreState::kDriving;
+      new_path_ = true;
+      return;
+    }
+    // No descent path (or longer than the path capacity): give the target up and choose again.
+    ++stats_.no_path_replans;
+    blacklist(c.x, c.y);
+    candidates_[static_cast<std::size_t>(chosen)] = candidates_.back();
+    frontier_of_[static_cast<std::size_t>(chosen)] = frontier_of_[candidates_.size() - 1];
+    candidates_.pop_back();
+  }
+}
+
+bool Explorer::target_explored() const {
+  // The target's frontier cell has no unexplored 4-neighbour left in the live coverage map.
+  if (target_frontier_ < 0) return false;
+  const int cx = target_frontier_ % plan_.width, cy = target_frontier_ / plan_.width;
+  constexpr int kDx[4] = {1, -1, 0, 0};
+  constexpr int kDy[4] = {0, 0, 1, -1};
+  for (int k = 0; k < 4; ++k) {
+    const CellIndex n{cx + kDx[k], cy + kDy[k]};
+    if (plan_.contains(n) && !block_explored(n.x, n.y)) return false;
+  }
+  return true;
+}
+
+void Explorer::record_decision_time() {
+  if (decision_count_ < decision_us_.size()) {
+    decision_us_[decision_count_++] = decision_elapsed_;
+  } else {
+    ++stats_.decision_times_dropped;
+  }
+}
+
+}  // namespace core

@@ -1,0 +1,207 @@
+#pragma once
+// Autonomous exploration (thesis ch. 3, travel cost of 4.2.1): integrates every scan into a
+// coverage map, and whenever the robot needs a new goal, decides where to go next:
+//
+//   snapshot   freeze the coverage map into two planning grids: occupancy (for the travel cost)
+//              and "explored" (entropy below epsilon, or seen n times for scan counting);
+//   cost map   inflation by the robot's size and a Gaussian penalty near obstacles;
+//   frontiers  explored free cells next to unexplored ones, grouped into regions;
+//   travel     value iteration (Dijkstra) from the robot over the cost map;
+//   gains      expected information gain of the candidate viewpoints (IG strategies only);
+//   choose     the strategy's viewpoint, then the path by steepest descent on the travel cost.
+//
+// A decision runs as a state machine over several plan() calls with a fixed amount of work per
+// call, so the control task keeps its deadline and the result does not depend on the machine's
+// speed (the simulation stays deterministic). The robot keeps following its previous path while
+// a decision runs.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "core/config.hpp"
+#include "core/containers/fixed_vector.hpp"
+#include "core/control/waypoint_follower.hpp"
+#include "core/explore/coverage_map.hpp"
+#include "core/explore/information_gain.hpp"
+#include "core/explore/viewpoint_selection.hpp"
+#include "core/memory/arena.hpp"
+#include "core/plan/cost_map.hpp"
+#include "core/plan/frontiers.hpp"
+#include "core/plan/path_simplify.hpp"
+#include "core/plan/plan_grid.hpp"
+#include "core/plan/travel_cost.hpp"
+#include "hal/time.hpp"
+
+namespace core {
+
+struct ExploreParams {
+  SelectionParams selection{};
+  CoverageParams coverage{};
+  GainParams gain{.rays = 36, .max_range = 8.0};  // 10 degree rays: a quarter of a decision's gain time at 72
+  CostParams cost{.robot_radius = 0.25, .safety_margin = 0.10};  // the collision check keeps 0.02 m
+  FrontierParams frontier{};
+  double entropy_threshold = 1.0;  // nats; a cell is explored below it (epsilon)
+  int count_n = 1;                 // scan counting: explored after this many observations
+  double candidate_spacing = 1.0;  // m between evaluated viewpoints along one frontier region
+  double viewpoint_search = 1.0;   // m; an unreachable frontier is viewed from the cheapest reachable cell this close
+  double blacklist_radius = 0.5;   // m around a failed or visited target
+  int max_blocked = 3;             // collision-check stops before a target is given up
+  hal::TimeUs no_progress_timeout = 10'000'000;  // us without getting `progress_distance` closer
+  double progress_distance = 0.3;  // m
+  // "No longer changing": the map's total entropy fell by less than `stall_fraction` of itself
+  // within `stall_period` of exploring.
+  hal::TimeUs stall_period = 60'000'000;
+  double stall_fraction = 1e-4;
+  // Planning-grid cells are blocks of plan_block x plan_block coverage cells (10 cm at 5 cm):
+  // the travel cost and the frontiers do not need the map's resolution, and a block costs a
+  // quarter of the time per decision.
+  int plan_block = 2;
+  // Work per plan() call (rows of the planning grid, Dijkstra expansions, gain evaluations).
+  int rows_per_step = 48;
+  std::size_t expansions_per_step = 30000;
+  int gains_per_step = 6;
+};
+
+enum class ExploreState : std::uint8_t { kWaiting, kDeciding, kDriving, kDone };
+
+enum class Termination : std::uint8_t { kNone, kExplored, kNoReachableTarget, kEntropyNotChanging };
+
+constexpr const char* to_string(Termination t) {
+  switch (t) {
+    case Termination::kNone: return "none";
+    case Termination::kExplored: return "explored";  // no frontier left: every reachable cell below epsilon
+    case Termination::kNoReachableTarget: return "no_reachable_target";
+    case Termination::kEntropyNotChanging: return "entropy_not_changing";
+  }
+  return "unknown";
+}
+
+// Why the robot asked for a new decision.
+enum class ReplanCause : std::uint8_t { kStart, kArrived, kBlocked, kNoProgress, kTargetExplored, kNoPath };
+
+struct ExploreStats {
+  std::uint64_t decisions = 0;
+  std::uint64_t arrivals = 0;
+  std::uint64_t blocked_replans = 0;     // the collision check stopped the robot
+  std::uint64_t no_progress_replans = 0;
+  std::uint64_t explored_replans = 0;    // the target became explored on the way
+  std::uint64_t no_path_replans = 0;     // a chosen target had no extractable path
+  std::uint64_t blacklisted = 0;
+  std::uint64_t blacklist_overwritten = 0;
+  std::uint64_t candidates_dropped = 0;  // beyond kMaxExploreCandidates
+  std::uint64_t frontier_cells_dropped = 0;
+  std::uint64_t path_truncated = 0;      // a path longer than the waypoint capacity was cut
+  std::uint64_t decision_times_dropped = 0;
+  std::size_t last_frontier_cells = 0;
+  std::size_t last_frontier_regions = 0;
+  std::size_t last_candidates = 0;
+  std::size_t explored_cells = 0;        // entropy below epsilon, at the last snapshot
+  std::size_t uncertain_cells = 0;       // observed, entropy at or above epsilon
+  double total_entropy = 0.0;            // nats over the whole grid, at the last snapshot
+  Termination termination = Termination::kNone;
+};
+
+class Explorer {
+ public:
+  // `meter` (optional) measures the decisions' execution time for the statistics; decisions
+  // never depend on it.
+  Status init(Arena& arena, const GridGeometry& geometry, const ExploreParams& params,
+              hal::MonotonicClock* meter);
+
+  // Estimate rate: one scan at the estimated pose.
+  void integrate(const hal::LaserScan& scan, const Pose2& pose, const BeamModelParams& beams);
+
+  // Plan rate. `path_done`: the follower reached the end of the current path. `blocked`: the
+  // collision check stopped the robot this cycle. Returns true when it did work.
+  bool step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blocked);
+
+  // A new path is ready (once per decision); the follower takes it with path().
+  bool take_new_path() {
+    const bool n = new_path_;
+    new_path_ = false;
+    return n;
+  }
+  std::span<const Waypoint> path() const { return path_.span(); }
+  bool has_target() const { return state_ == ExploreState::kDriving; }
+  bool done() const { return state_ == ExploreState::kDone; }
+  ExploreState state() const { return state_; }
+  Waypoint target() const { return target_; }
+
+  const CoverageMap& coverage() const { return coverage_; }
+  // The last decision's planning state (for tests and figures).
+  const CostMap& cost_map() const { return cost_map_; }
+  const TravelCost& travel() const { return travel_; }
+  const FrontierFinder& frontiers() const { return frontiers_; }
+  std::span<const std::uint8_t> explored_snapshot() const { return explored_cells_; }
+  const GridGeometry& plan_geometry() const { return plan_; }
+  std::span<const Candidate> candidates() const { return candidates_.span(); }
+  const ExploreStats& stats() const { return stats_; }
+  const ExploreParams& params() const { return params_; }
+  // Execution time of each finished decision (us), in order; at most the window's capacity.
+  std::span<const hal::TimeUs> decision_times() const { return decision_us_.first(decision_count_); }
+
+ private:
+  enum class Phase : std::uint8_t { kSnapshot, kCostMap, kFrontiers, kTravel, kCandidates, kGains, kChoose };
+
+  void start_decision(const Pose2& pose, ReplanCause cause);
+  void run_phase(const Pose2& pose);
+  void snapshot_rows();
+  bool certain(CellIndex c) const;
+  bool block_explored(int px, int py) const;
+  void collect_candidates(const Pose2& pose);
+  bool add_candidate(int cell, const Pose2& pose);
+  int reachable_viewpoint_near(int cell) const;
+  void finish_decision(const Pose2& pose);
+  bool blacklisted(double x, double y) const;
+  void blacklist(double x, double y);
+  bool target_explored() const;
+  void record_decision_time();
+  double cell_x(int index) const;
+  double cell_y(int index) const;
+
+  ExploreParams params_{};
+  GridGeometry plan_{};  // the planning grid's geometry
+  hal::MonotonicClock* meter_ = nullptr;
+  CoverageMap coverage_;
+  std::span<std::uint8_t> occupancy_cells_{};  // snapshot for the cost map
+  std::span<std::uint8_t> explored_cells_{};   // snapshot for the frontiers
+  PlanGrid occupancy_grid_{};
+  PlanGrid explored_grid_{};
+  CostMap cost_map_;
+  TravelCost travel_;
+  FrontierFinder frontiers_;
+  FixedVector<Candidate, config::kMaxExploreCandidates> candidates_;
+  int frontier_of_[config::kMaxExploreCandidates]{};  // the frontier cell each candidate views
+  PlanPath path_cells_;
+  FixedVector<Waypoint, config::kMaxWaypoints> path_;
+  std::span<int> simplified_{};
+  FixedVector<Waypoint, config::kMaxBlacklist> blacklist_;
+  std::size_t blacklist_next_ = 0;
+  std::span<hal::TimeUs> decision_us_{};
+  std::size_t decision_count_ = 0;
+  double checkpoint_entropy_ = -1.0;  // total entropy at checkpoint_time_ (-1: none yet)
+  hal::TimeUs checkpoint_time_ = 0;
+
+  ExploreState state_ = ExploreState::kWaiting;
+  Phase phase_ = Phase::kSnapshot;
+  int snapshot_row_ = 0;
+  std::size_t next_gain_ = 0;
+  double snapshot_entropy_ = 0.0;
+  std::size_t snapshot_explored_ = 0;
+  std::size_t snapshot_uncertain_ = 0;
+  hal::TimeUs decision_elapsed_ = 0;
+  bool new_path_ = false;
+  bool have_scan_ = false;
+
+  Waypoint target_{};
+  int target_cell_ = -1;
+  int target_frontier_ = -1;
+  bool path_truncated_ = false;
+  int blocked_count_ = 0;
+  double best_distance_ = 0.0;
+  hal::TimeUs last_progress_ = 0;
+  hal::TimeUs now_ = 0;
+  ExploreStats stats_{};
+};
+
+}  // namespace core

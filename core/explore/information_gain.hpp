@@ -1,0 +1,40 @@
+#pragma once
+// Expected information gain of a 360-degree scan taken at a viewpoint (thesis eq. 3.16-3.18),
+// estimated by casting rays through the current coverage map.
+//
+// Each ray is treated on its own. Walking its cells j = 0, 1, ... from the viewpoint's cell, the
+// beam ends in cell k with probability P(k) = prod_{j<k} (1 - m_j) * m_k, m_j = the cell's mean
+// coverage (0.5 when unobserved); what is left when the walk ends (max_range reached, or the grid
+// left) is a max-range reading. An outcome's gain is the entropy it removes:
+//   ending in k:  sum_{j<k} [H_j - H_j(passed at d_j)] + [H_k - H_k(endpoint at d_k)]
+//   max range:    sum over every walked cell of [H_j - H_j(passed at d_j)]
+// with d_j the distance from the viewpoint to the cell centre and the sensor model of
+// CoverageMap. The ray's value is the expectation over these outcomes, found in one pass with a
+// running sum of the 'passed' gains; the viewpoint's value is the sum over its rays.
+//
+// A ray stops early once the probability that the beam gets any further, prod (1 - m_j), is
+// below 1e-4: the mass left is counted as a max-range reading at that point, which moves the
+// ray's value by at most 1e-4 times what the rest of the ray could add. In unknown space
+// (m = 0.5) that is after 14 cells.
+//
+// A single outcome can raise a cell's entropy (an endpoint in a cell believed free), and m_j is
+// only an approximation of the sensor model's predictive distribution, so a ray's expectation
+// can come out slightly negative; it is clamped at 0, since a scan cannot be expected to cost
+// information.
+//
+// No allocation: the cost is O(cells walked) per ray, one CoverageMap::outlook() (two trial
+// updates of the cell's histogram) per walked cell; a ray through well-known free space walks
+// the whole max_range.
+#include "core/explore/coverage_map.hpp"
+
+namespace core {
+
+struct GainParams {
+  int rays = 72;          // evenly spaced over 360 degrees, the first along +x
+  double max_range = 8.0; // m
+};
+
+// Nats. 0 for a viewpoint outside the map, non-finite coordinates, or rays <= 0 / max_range <= 0.
+double expected_information_gain(const CoverageMap& map, double x, double y, const GainParams& params);
+
+}  // namespace core

@@ -1,0 +1,23 @@
+#include "firmware/run/explore_setup.hpp"
+
+namespace firmware {
+
+static core::Strategy strategy_of(const std::string& name) {
+  if (name == "cl") return core::Strategy::kClosest;
+  if (name == "ig") return core::Strategy::kInfoGain;
+  if (name == "ig_win") return core::Strategy::kInfoGainWindow;
+  if (name == "count") return core::Strategy::kScanCount;
+  return core::Strategy::kInfoGainClosest;
+}
+
+core::ExploreParams explore_params(const Options& o, double robot_radius) {
+  core::ExploreParams p;
+  p.selection.strategy = strategy_of(o.strategy);
+  p.selection.alpha = o.alpha;
+  p.count_n = o.count_n;
+  p.entropy_threshold = o.entropy_threshold;
+  p.cost.robot_radius = robot_radius;
+  return p;
+}
+
+}  // namespace firmware

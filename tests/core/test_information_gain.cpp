@@ -1,0 +1,159 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "core/explore/information_gain.hpp"
+#include "firmware/alloc/alloc_counter.hpp"
+
+namespace {
+struct Fixture {
+  std::vector<std::byte> buffer = std::vector<std::byte>(std::size_t{4} << 20);
+  core::Arena arena{buffer};
+  core::CoverageMap map;
+  Fixture(const core::GridGeometry& g, const core::CoverageParams& p) {
+    REQUIRE(map.init(arena, g, p) == core::Status::kOk);
+  }
+};
+
+// Three 1 m cells in a row, two bins, u = 0.5 at every distance: small enough to do by hand.
+core::CoverageParams two_bins() {
+  core::CoverageParams p;
+  p.bins = 2;
+  p.uniform_base = 0.5;
+  p.uniform_per_m = 0.0;
+  p.uniform_max = 0.5;
+  return p;
+}
+constexpr core::GridGeometry kRow{0.0, 0.0, 1.0, 3, 1};
+constexpr core::GainParams kOneRay{1, 2.0};  // from (0.5, 0.5) along +x: cells 0, 1, 2
+
+// 16 m square, 10 cm cells, 11 bins; the viewpoint (0.05, 0.05) is the centre of cell (80, 80).
+constexpr core::GridGeometry kField{-8.0, -8.0, 0.1, 160, 160};
+
+void observe_disc(core::CoverageMap& map, double radius, int times) {
+  const core::GridGeometry& g = map.geometry();
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      const double d = std::hypot(g.cell_center_x(x) - 0.05, g.cell_center_y(y) - 0.05);
+      if (d > radius) continue;
+      for (int i = 0; i < times; ++i) map.observe({x, y}, 0.0, d);
+    }
+  }
+}
+}  // namespace
+
+TEST_CASE("one ray through three unobserved cells, by hand", "[info_gain]") {
+  // Two bins, u = 0.5: L(passed) = 0.5 N(c; 0, 0.01) + 0.5 = (0.5 * 3.989423 + 0.5, 0.5) = (2.494711, 0.5).
+  // An unobserved cell (0.5, 0.5) becomes (0.833039, 0.166961): H = 0.451035, gain g = ln 2 - H
+  // = 0.242113; an endpoint gains the same by symmetry. m = 0.5 everywhere, so
+  //   P(end in 0) = 0.5    gain g
+  //   P(end in 1) = 0.25   gain 2g
+  //   P(end in 2) = 0.125  gain 3g
+  //   P(none)     = 0.125  gain 3g       E = (0.5 + 0.5 + 0.375 + 0.375) g = 1.75 g = 0.423697
+  Fixture f(kRow, two_bins());
+  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.423697).epsilon(1e-5));
+}
+
+TEST_CASE("one ray with a cell believed covered, by hand", "[info_gain]") {
+  // Cell 1 saw one endpoint: (0.166961, 0.833039), H = 0.451035, m1 = 0.833039.
+  //   passing it again: (0.166961 * 2.494711, 0.833039 * 0.5) = equal halves -> H = ln 2,
+  //     gain -0.242113 (the passage contradicts the endpoint);
+  //   another endpoint: (0.166961 * 0.5, 0.833039 * 2.494711) -> (0.038618, 0.961382), H = 0.163528,
+  //     gain 0.287506.
+  // Cells 0 and 2 are unobserved (gain g = 0.242113 either way, m = 0.5):
+  //   P(0) = 0.5                          gain g
+  //   P(1) = 0.5 * 0.833039 = 0.416520    gain g + 0.287506
+  //   P(2) = 0.5 * 0.166961 * 0.5 = 0.041740   gain g - 0.242113 + g
+  //   P(none) = 0.041740                  gain g - 0.242113 + g
+  //   E = 0.121057 + 0.416520 * 0.529619 + 2 * 0.041740 * 0.242113 = 0.361864
+  Fixture f(kRow, two_bins());
+  f.map.observe({1, 0}, 1.0, 1.0);
+  CHECK(f.map.mean_coverage({1, 0}) == Approx(0.833039).epsilon(1e-5));
+  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.361864).epsilon(1e-5));
+}
+
+TEST_CASE("the observed surroundings of a viewpoint are worth less than unknown ones", "[info_gain]") {
+  core::GainParams p;
+  p.max_range = 3.0;
+  Fixture f(kField, {});
+  const double unknown = core::expected_information_gain(f.map, 0.05, 0.05, p);
+  // Each unknown ray walks about 14 cells before prod (1 - 0.5) < 1e-4; its value is dominated
+  // by the first two, about 2 * (ln 11 - H(passed at 5 cm)) for 72 rays.
+  CHECK(unknown > 72 * 1.0);
+  CHECK(std::isfinite(unknown));
+
+  // Observed 20 times out to 1 m: the rays now reach unknown cells only further away, where u(d)
+  // is larger, and the observed ones have nothing left to give.
+  observe_disc(f.map, 1.0, 20);
+  const double inner = core::expected_information_gain(f.map, 0.05, 0.05, p);
+  CHECK(inner < unknown);
+  // Observed out to beyond max_range: almost nothing is left to learn.
+  observe_disc(f.map, 4.0, 20);
+  const double all = core::expected_information_gain(f.map, 0.05, 0.05, p);
+  CHECK(all >= 0.0);
+  CHECK(all < 0.01 * unknown);
+}
+
+TEST_CASE("a viewpoint facing a close wall gains less than one in open unknown space", "[info_gain]") {
+  Fixture f(kField, {});
+  const core::GridGeometry& g = f.map.geometry();
+  // A known wall along x = 0.55 (cells 85) from y = -4 to 4, the strip between it and the
+  // viewpoint (cells 78..84) known free; everything else unknown.
+  for (int y = 40; y < 120; ++y) {
+    for (int x = 78; x <= 85; ++x) {
+      const double d = std::hypot(g.cell_center_x(x) - 0.05, g.cell_center_y(y) - 0.05);
+      for (int i = 0; i < 10; ++i) f.map.observe({x, y}, x == 85 ? 1.0 : 0.0, d);
+    }
+  }
+  const core::GainParams p;
+  const double walled = core::expected_information_gain(f.map, 0.05, 0.05, p);
+  const double open = core::expected_information_gain(f.map, -5.0, 5.0, p);
+  // The half facing the wall learns almost nothing, the other half as much as in the open.
+  CHECK(walled < 0.75 * open);
+  CHECK(walled > 0.25 * open);
+
+  // Boxed in on all sides by walls 1 m away, everything inside seen 30 times: nothing is left.
+  for (int y = 70; y <= 90; ++y) {
+    for (int x = 70; x <= 90; ++x) {
+      const bool wall = x == 70 || x == 90 || y == 70 || y == 90;
+      const double d = std::hypot(g.cell_center_x(x) - 0.05, g.cell_center_y(y) - 0.05);
+      for (int i = 0; i < 30; ++i) f.map.observe({x, y}, wall ? 1.0 : 0.0, d);
+    }
+  }
+  const double boxed = core::expected_information_gain(f.map, 0.05, 0.05, p);
+  CHECK(boxed >= 0.0);
+  CHECK(boxed < 1e-3 * open);
+}
+
+TEST_CASE("the gain is finite and never negative, and 0 off the map", "[info_gain]") {
+  Fixture f(kField, {});
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> cell(0, 159);
+  std::uniform_real_distribution<double> coverage(0.0, 1.0);
+  for (int i = 0; i < 20000; ++i) {
+    const core::CellIndex c{cell(rng), cell(rng)};
+    f.map.observe(c, coverage(rng) < 0.7 ? 0.0 : coverage(rng), 2.0 * coverage(rng));
+  }
+  const alloc_counter::Scope scope;
+  for (int i = 0; i < 50; ++i) {
+    const double g = core::expected_information_gain(f.map, 14.0 * coverage(rng) - 7.0, 14.0 * coverage(rng) - 7.0, {});
+    CHECK(std::isfinite(g));
+    CHECK(g >= 0.0);
+  }
+  CHECK(scope.allocations() == 0);
+
+  // A row known to be free: each ray's expectation would be slightly negative (an endpoint would
+  // contradict the belief) and is clamped at 0.
+  Fixture row(kRow, two_bins());
+  for (int i = 0; i < 100; ++i) {
+    for (int x = 0; x < 3; ++x) row.map.observe({x, 0}, 0.0, 1.0);
+  }
+  CHECK(core::expected_information_gain(row.map, 0.5, 0.5, kOneRay) == 0.0);
+
+  CHECK(core::expected_information_gain(f.map, 100.0, 0.0, {}) == 0.0);
+  CHECK(core::expected_information_gain(f.map, NAN, 0.0, {}) == 0.0);
+  CHECK(core::expected_information_gain(f.map, 0.0, 0.0, {0, 8.0}) == 0.0);
+  CHECK(core::expected_information_gain(f.map, 0.0, 0.0, {72, 0.0}) == 0.0);
+}
