@@ -9,7 +9,8 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
   CHECK(r.status == 0);
   for (const char* flag : {"--hal", "--world", "--log", "--mode", "--duration", "--seed", "--start", "--particles",
                            "--out", "--config", "--laser", "--pose-source", "--odometry-noise", "--estop-at",
-                           "--realtime", "--no-progress", "--help", "--can", "--gpio", "--estop-line",
+                           "--realtime", "--no-progress", "--help", "--strategy", "--alpha", "--count-n",
+                           "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
                            "--scan-times", "--usable-range"}) {
