@@ -230,7 +230,7 @@ double CoverageMap::entropy(CellIndex c) const {
 CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
   if (!geometry_.contains(c) || !usable_distance(d)) {
     const double h = entropy(c);
-    return {h, mean_coverage(c), h, h};
+    return {h, ml_coverage(c), h, h};
   }
   const std::size_t i = index(c);
   const float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
@@ -238,7 +238,7 @@ CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
   Bins scratch;
   const float passed = update(cell, gauss_[0], u, scratch.data());
   const float endpoint = update(cell, gauss_[1], u, scratch.data());
-  return {entropy_[i], mean_of(cell), passed, endpoint};
+  return {entropy_[i], ml_coverage(c), passed, endpoint};
 }
 
 float CoverageMap::mean_of(const float* cell) const {

@@ -70,7 +70,9 @@ class CoverageMap {
   // beam cannot change.
   struct BeamOutlook {
     double entropy = 0.0;
-    double mean_coverage = 0.5;     // the probability that the beam ends in the cell
+    double ml_coverage = 0.0;       // the probability that the beam ends in the cell: the
+                                    // maximum-likelihood map's coverage (0 when unobserved, so a
+                                    // simulated beam crosses unknown space, as in thesis 3.4)
     double entropy_passed = 0.0;    // entropy_after(c, 0, distance_m)
     double entropy_endpoint = 0.0;  // entropy_after(c, 1, distance_m)
   };

@@ -58,7 +58,7 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
     case ExploreState::kDone: return false;
     case ExploreState::kWaiting:
       if (!have_scan_) return false;
-      start_decision(pose, ReplanCause::kStart);
+      start_decision();
       break;
     case ExploreState::kDriving: {
       const double d = std::hypot(target_.x - pose.x, target_.y - pose.y);
@@ -70,18 +70,18 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
         ++stats_.arrivals;
         // A target still unexplored after the robot stood on it cannot be explored from there.
         if (!path_truncated_) blacklist(target_.x, target_.y);
-        start_decision(pose, ReplanCause::kArrived);
+        start_decision();
       } else if (blocked) {
         ++stats_.blocked_replans;
         if (++blocked_count_ >= params_.max_blocked) blacklist(target_.x, target_.y);
-        start_decision(pose, ReplanCause::kBlocked);
+        start_decision();
       } else if (now - last_progress_ > params_.no_progress_timeout) {
         ++stats_.no_progress_replans;
         blacklist(target_.x, target_.y);
-        start_decision(pose, ReplanCause::kNoProgress);
+        start_decision();
       } else if (!needs_gain(params_.selection.strategy) && target_explored()) {
         ++stats_.explored_replans;
-        start_decision(pose, ReplanCause::kTargetExplored);
+        start_decision();
       } else {
         return false;
       }
@@ -96,7 +96,7 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
   return true;
 }
 
-void Explorer::start_decision(const Pose2&, ReplanCause) {
+void Explorer::start_decision() {
   state_ = ExploreState::kDeciding;
   phase_ = Phase::kSnapshot;
   snapshot_row_ = 0;

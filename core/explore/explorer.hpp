@@ -76,9 +76,6 @@ constexpr const char* to_string(Termination t) {
   return "unknown";
 }
 
-// Why the robot asked for a new decision.
-enum class ReplanCause : std::uint8_t { kStart, kArrived, kBlocked, kNoProgress, kTargetExplored, kNoPath };
-
 struct ExploreStats {
   std::uint64_t decisions = 0;
   std::uint64_t arrivals = 0;
@@ -128,6 +125,8 @@ class Explorer {
   Waypoint target() const { return target_; }
 
   const CoverageMap& coverage() const { return coverage_; }
+  // For tests that craft a map cell by cell (CoverageMap::observe); the loop uses integrate().
+  CoverageMap& coverage_for_test() { return coverage_; }
   // The last decision's planning state (for tests and figures).
   const CostMap& cost_map() const { return cost_map_; }
   const TravelCost& travel() const { return travel_; }
@@ -143,7 +142,7 @@ class Explorer {
  private:
   enum class Phase : std::uint8_t { kSnapshot, kCostMap, kFrontiers, kTravel, kCandidates, kGains, kChoose };
 
-  void start_decision(const Pose2& pose, ReplanCause cause);
+  void start_decision();
   void run_phase(const Pose2& pose);
   void snapshot_rows();
   bool certain(CellIndex c) const;

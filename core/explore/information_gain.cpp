@@ -19,9 +19,9 @@ double ray_gain(const CoverageMap& map, double x, double y, double x1, double y1
     const double dx = g.cell_center_x(c.x) - x;
     const double dy = g.cell_center_y(c.y) - y;
     const CoverageMap::BeamOutlook o = map.outlook(c, std::sqrt(dx * dx + dy * dy));
-    expected += survival * o.mean_coverage * (passed + o.entropy - o.entropy_endpoint);
+    expected += survival * o.ml_coverage * (passed + o.entropy - o.entropy_endpoint);
     passed += o.entropy - o.entropy_passed;
-    survival *= 1.0 - o.mean_coverage;
+    survival *= 1.0 - o.ml_coverage;
     return survival >= kMinSurvival;
   });
   return std::max(0.0, expected + survival * passed);

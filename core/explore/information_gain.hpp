@@ -3,8 +3,10 @@
 // estimated by casting rays through the current coverage map.
 //
 // Each ray is treated on its own. Walking its cells j = 0, 1, ... from the viewpoint's cell, the
-// beam ends in cell k with probability P(k) = prod_{j<k} (1 - m_j) * m_k, m_j = the cell's mean
-// coverage (0.5 when unobserved); what is left when the walk ends (max_range reached, or the grid
+// beam ends in cell k with probability P(k) = prod_{j<k} (1 - m_j) * m_k, m_j = the cell's
+// coverage in the maximum-likelihood map (the issue's "ray casting the current maximum-likelihood
+// map"; an unobserved cell's uniform histogram has its mode at coverage 0, so a simulated beam
+// crosses unknown space, as a real one mostly does in a building); what is left when the walk ends (max_range reached, or the grid
 // left) is a max-range reading. An outcome's gain is the entropy it removes:
 //   ending in k:  sum_{j<k} [H_j - H_j(passed at d_j)] + [H_k - H_k(endpoint at d_k)]
 //   max range:    sum over every walked cell of [H_j - H_j(passed at d_j)]
@@ -14,11 +16,12 @@
 //
 // A ray stops early once the probability that the beam gets any further, prod (1 - m_j), is
 // below 1e-4: the mass left is counted as a max-range reading at that point, which moves the
-// ray's value by at most 1e-4 times what the rest of the ray could add. In unknown space
-// (m = 0.5) that is after 14 cells.
+// ray's value by at most 1e-4 times what the rest of the ray could add.
 //
 // A single outcome can raise a cell's entropy (an endpoint in a cell believed free), and m_j is
-// only an approximation of the sensor model's predictive distribution, so a ray's expectation
+// only an approximation of the sensor model's predictive distribution (measured with the mean
+// coverage instead, unknown space looked opaque after two cells and a small pocket next to the
+// robot outweighed a large unexplored hall), so a ray's expectation
 // can come out slightly negative; it is clamped at 0, since a scan cannot be expected to cost
 // information.
 //

@@ -123,7 +123,7 @@ TEST_CASE("every bin count follows the double-precision reference update", "[cov
   }
 }
 
-TEST_CASE("outlook() is entropy, mean and both entropies after, in one call", "[coverage]") {
+TEST_CASE("outlook() is entropy, most likely coverage and both entropies after, in one call", "[coverage]") {
   Fixture f(11);
   const core::CellIndex c{20, 30};
   f.map.observe(c, 0.0, 1.0);
@@ -131,7 +131,7 @@ TEST_CASE("outlook() is entropy, mean and both entropies after, in one call", "[
   for (const double d : {0.0, 1.5, 40.0}) {
     const core::CoverageMap::BeamOutlook o = f.map.outlook(c, d);
     CHECK(o.entropy == f.map.entropy(c));
-    CHECK(o.mean_coverage == f.map.mean_coverage(c));
+    CHECK(o.ml_coverage == f.map.ml_coverage(c));
     CHECK(o.entropy_passed == f.map.entropy_after(c, 0.0, d));
     CHECK(o.entropy_endpoint == f.map.entropy_after(c, 1.0, d));
   }
@@ -139,7 +139,7 @@ TEST_CASE("outlook() is entropy, mean and both entropies after, in one call", "[
   CHECK(out.entropy == f.map.max_entropy());
   CHECK(out.entropy_passed == f.map.max_entropy());
   CHECK(out.entropy_endpoint == f.map.max_entropy());
-  CHECK(out.mean_coverage == 0.5);
+  CHECK(out.ml_coverage == 0.0);
 }
 
 TEST_CASE("an observation in between is a Gaussian around it", "[coverage]") {

@@ -47,31 +47,21 @@ void observe_disc(core::CoverageMap& map, double radius, int times) {
 TEST_CASE("one ray through three unobserved cells, by hand", "[info_gain]") {
   // Two bins, u = 0.5: L(passed) = 0.5 N(c; 0, 0.01) + 0.5 = (0.5 * 3.989423 + 0.5, 0.5) = (2.494711, 0.5).
   // An unobserved cell (0.5, 0.5) becomes (0.833039, 0.166961): H = 0.451035, gain g = ln 2 - H
-  // = 0.242113; an endpoint gains the same by symmetry. m = 0.5 everywhere, so
-  //   P(end in 0) = 0.5    gain g
-  //   P(end in 1) = 0.25   gain 2g
-  //   P(end in 2) = 0.125  gain 3g
-  //   P(none)     = 0.125  gain 3g       E = (0.5 + 0.5 + 0.375 + 0.375) g = 1.75 g = 0.423697
+  // = 0.242113. Unobserved cells have maximum-likelihood coverage 0 (the uniform histogram's
+  // lowest mode), so the simulated beam crosses all three: P(none) = 1, E = 3 g = 0.726339.
   Fixture f(kRow, two_bins());
-  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.423697).epsilon(1e-5));
+  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.726339).epsilon(1e-5));
 }
 
 TEST_CASE("one ray with a cell believed covered, by hand", "[info_gain]") {
-  // Cell 1 saw one endpoint: (0.166961, 0.833039), H = 0.451035, m1 = 0.833039.
-  //   passing it again: (0.166961 * 2.494711, 0.833039 * 0.5) = equal halves -> H = ln 2,
-  //     gain -0.242113 (the passage contradicts the endpoint);
-  //   another endpoint: (0.166961 * 0.5, 0.833039 * 2.494711) -> (0.038618, 0.961382), H = 0.163528,
-  //     gain 0.287506.
-  // Cells 0 and 2 are unobserved (gain g = 0.242113 either way, m = 0.5):
-  //   P(0) = 0.5                          gain g
-  //   P(1) = 0.5 * 0.833039 = 0.416520    gain g + 0.287506
-  //   P(2) = 0.5 * 0.166961 * 0.5 = 0.041740   gain g - 0.242113 + g
-  //   P(none) = 0.041740                  gain g - 0.242113 + g
-  //   E = 0.121057 + 0.416520 * 0.529619 + 2 * 0.041740 * 0.242113 = 0.361864
+  // Cell 1 saw one endpoint: (0.166961, 0.833039), most likely coverage 1, so the beam passes
+  // cell 0 (m = 0, gain g = 0.242113) and surely ends in cell 1. Another endpoint there:
+  // (0.166961 * 0.5, 0.833039 * 2.494711) -> (0.038618, 0.961382), H = 0.163528, gain
+  // 0.451035 - 0.163528 = 0.287506. Cell 2 is never reached: E = g + 0.287506 = 0.529619.
   Fixture f(kRow, two_bins());
   f.map.observe({1, 0}, 1.0, 1.0);
-  CHECK(f.map.mean_coverage({1, 0}) == Approx(0.833039).epsilon(1e-5));
-  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.361864).epsilon(1e-5));
+  CHECK(f.map.ml_coverage({1, 0}) == 1.0);
+  CHECK(core::expected_information_gain(f.map, 0.5, 0.5, kOneRay) == Approx(0.529619).epsilon(1e-5));
 }
 
 TEST_CASE("the observed surroundings of a viewpoint are worth less than unknown ones", "[info_gain]") {
@@ -79,8 +69,7 @@ TEST_CASE("the observed surroundings of a viewpoint are worth less than unknown 
   p.max_range = 3.0;
   Fixture f(kField, {});
   const double unknown = core::expected_information_gain(f.map, 0.05, 0.05, p);
-  // Each unknown ray walks about 14 cells before prod (1 - 0.5) < 1e-4; its value is dominated
-  // by the first two, about 2 * (ln 11 - H(passed at 5 cm)) for 72 rays.
+  // Unknown cells are crossed (maximum-likelihood coverage 0), so every ray walks its 3 m.
   CHECK(unknown > 72 * 1.0);
   CHECK(std::isfinite(unknown));
 
