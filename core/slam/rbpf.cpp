@@ -27,6 +27,7 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   rng_.reseed(p.seed);
   Status s = pool_.init(arena, p.patch_pool_size, SlamCell{}, "slam_patches");
   if (s != Status::kOk) return s;
+  if ((s = matcher_.init(arena)) != Status::kOk) return s;
   s = trajectories_.init(arena, p.trajectory_nodes);
   if (s != Status::kOk) return s;
   for (std::size_t i = 0; i < p.particles; ++i) {
@@ -38,7 +39,9 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   patch_grid_.width /= config::kPatchSide;
   patch_grid_.height /= config::kPatchSide;
   touched_ = arena.carve<std::uint8_t>(static_cast<std::size_t>(patch_grid_.width) * patch_grid_.height, "rbpf_scratch");
-  if (touched_.empty()) return Status::kCapacityExceeded;
+  static_assert(config::kMaxParticles < 255, "clones_ counts at most one clone per particle");
+  clones_ = arena.carve<std::uint8_t>(p.patch_pool_size, "rbpf_scratch");
+  if (touched_.empty() || clones_.empty()) return Status::kCapacityExceeded;
   return Status::kOk;
 }
 
@@ -65,6 +68,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
       current_[i].pose = params_.start;
       current_[i].log_weight = 0.0;
       current_[i].leaf = root;
+      twin_[i] = 0;
     }
     normalize();
     started_ = true;
@@ -85,7 +89,14 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     ++stats_.rejected_inputs;
     return UpdateResult::kRejected;
   }
-  for (std::size_t i = 0; i < n; ++i) new_poses_[i] = propose(current_[i], u, gains_[i]);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (twin_[i] < i) {
+      proposals_[i] = proposals_[twin_[i]];
+    } else {
+      compute_proposal(current_[i], u, proposals_[i]);
+    }
+    new_poses_[i] = draw(current_[i], proposals_[i], u, gains_[i]);
+  }
   if (!enough_capacity(scan, {new_poses_.data(), n}) || trajectories_.capacity() - trajectories_.in_use() < n) {
     ++stats_.refused_updates;
     return UpdateResult::kRefused;
@@ -99,6 +110,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     const NodeHandle leaf = trajectories_.add(p.leaf, p.pose, stamp);
     trajectories_.release(p.leaf);
     p.leaf = leaf;
+    twin_[i] = i;  // every map changed: no two particles are alike any more
   }
   last_odometry_ = odometry;
   ++stats_.updates;
@@ -107,7 +119,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
   return UpdateResult::kUpdated;
 }
 
-Pose2 Rbpf::propose(Particle& p, const OdometryDelta& u, double& gain) {
+void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   MatchResult match;
   std::uint32_t evaluations = 0;
@@ -117,15 +129,12 @@ Pose2 Rbpf::propose(Particle& p, const OdometryDelta& u, double& gain) {
   const double search = std::fmin(params_.max_rotation_search, 3.0 * rot_sigma);
   const Pose2 mode = matcher_.optimize(p.map, predicted, search, match, evaluations);
   stats_.evaluations += evaluations;
-  if (matcher_.failed(match)) {
-    // No information in the scan: the odometry proposal, weighted by the observation (6.5.4).
-    ++stats_.match_failures;
-    const Pose2 sampled = motion_.sample(p.pose, u, rng_);
-    gain = matcher_.evaluate(p.map, sampled).log_likelihood;
-    ++stats_.evaluations;
-    return sampled;
-  }
-  // Eqs. 6.15-6.21: tau(x_j) = p(z | m, x_j) p(x_j | x_{t-1}, u) on a grid around the mode.
+  out.failed = matcher_.failed(match);
+  out.mode = mode;
+  if (out.failed) return;
+  // Eqs. 6.15-6.21: tau(x_j) = p(z | m, x_j) p(x_j | x_{t-1}, u) on a grid around the mode. The
+  // samples lie within a cell or so of the mode: scored from the window cache anchored there.
+  matcher_.anchor(p.map, mode);
   const int nx = static_cast<int>(std::lround(params_.sample_range_xy / params_.sample_step_xy));
   const int nt = static_cast<int>(std::lround(params_.sample_range_theta / params_.sample_step_theta));
   double log_tau[config::kMaxProposalSamples];
@@ -137,7 +146,7 @@ Pose2 Rbpf::propose(Particle& p, const OdometryDelta& u, double& gain) {
       for (int ix = -nx; ix <= nx; ++ix) {
         const Eigen::Vector3d d(ix * params_.sample_step_xy, iy * params_.sample_step_xy, it * params_.sample_step_theta);
         const Pose2 x{mode.x + d.x(), mode.y + d.y(), normalize_angle(mode.theta + d.z())};
-        const double l = matcher_.evaluate(p.map, x).log_likelihood + motion_.log_density(p.pose, x, u);
+        const double l = matcher_.evaluate_cached(p.map, x).log_likelihood + motion_.log_density(p.pose, x, u);
         offsets[k] = d;
         log_tau[k] = l;
         log_max = std::max(log_max, l);
@@ -166,18 +175,42 @@ Pose2 Rbpf::propose(Particle& p, const OdometryDelta& u, double& gain) {
   cov(1, 1) += 1e-2 * params_.sample_step_xy * params_.sample_step_xy;
   cov(2, 2) += 1e-2 * params_.sample_step_theta * params_.sample_step_theta;
   const Eigen::LLT<Eigen::Matrix3d> llt(cov);
-  const Eigen::Vector3d z(rng_.gaussian(), rng_.gaussian(), rng_.gaussian());
-  const Eigen::Vector3d draw = mean + llt.matrixL() * z;
-  gain = log_max + std::log(eta);
-  return {mode.x + draw.x(), mode.y + draw.y(), normalize_angle(mode.theta + draw.z())};
+  const Eigen::Matrix3d l = llt.matrixL();
+  for (int r = 0; r < 3; ++r) {
+    out.mean[r] = mean(r);
+    for (int c = 0; c < 3; ++c) out.chol[r][c] = l(r, c);
+  }
+  out.gain = log_max + std::log(eta);
+}
+
+Pose2 Rbpf::draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& gain) {
+  if (q.failed) {
+    // No information in the scan: the odometry proposal, weighted by the observation (6.5.4).
+    ++stats_.match_failures;
+    const Pose2 sampled = motion_.sample(p.pose, u, rng_);
+    gain = matcher_.evaluate(p.map, sampled).log_likelihood;
+    ++stats_.evaluations;
+    return sampled;
+  }
+  const double z[3] = {rng_.gaussian(), rng_.gaussian(), rng_.gaussian()};
+  double d[3];
+  for (int r = 0; r < 3; ++r) {
+    d[r] = q.mean[r];
+    for (int c = 0; c <= r; ++c) d[r] += q.chol[r][c] * z[c];
+  }
+  gain = q.gain;
+  return {q.mode.x + d[0], q.mode.y + d[1], normalize_angle(q.mode.theta + d[2])};
 }
 
 bool Rbpf::enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses) {
   // Count, per particle, the patches this scan will write that must be allocated or cloned: the
   // patch-level traversal of each beam's segment touches exactly the patches its cells lie in.
-  // Shared patches are counted for every sharer, so the estimate errs on the safe side.
+  // A patch held by r maps and written by t of them costs min(t, r - 1) clones: each writer but
+  // the last holder copies it and drops its reference (every holder is a current particle, the
+  // spare set is cleared at resampling). Right after resampling this is what the pool must hold.
   std::size_t needed = 0;
   const std::size_t beams = std::min<std::size_t>(scan.beam_count, scan.ranges.size());
+  std::fill(clones_.begin(), clones_.end(), 0);
   for (std::size_t i = 0; i < poses.size(); ++i) {
     std::fill(touched_.begin(), touched_.end(), 0);
     const Pose2 sensor = compose(poses[i], params_.beams.laser_mount);
@@ -191,7 +224,12 @@ bool Rbpf::enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> po
         if (t == 0) {
           t = 1;
           const PatchHandle h = m.patch(c.x, c.y);
-          if (h == kNoPatch || pool_.shared(h)) ++needed;
+          if (h == kNoPatch) {
+            ++needed;
+          } else if (pool_.shared(h) && clones_[h] + 1u < pool_.references(h)) {
+            ++clones_[h];
+            ++needed;
+          }
         }
         return true;
       });
@@ -226,6 +264,8 @@ void Rbpf::resample() {
     trajectories_.retain(src.leaf);
     dst.leaf = src.leaf;
   }
+  // Copies of one particle are alike until the next update changes them (twin_).
+  for (std::size_t i = 0; i < n; ++i) twin_[i] = (i > 0 && selected_[i] == selected_[i - 1]) ? twin_[i - 1] : i;
   for (std::size_t i = 0; i < n; ++i) {
     current_[i].map.patches().clear();
     trajectories_.release(current_[i].leaf);

@@ -48,7 +48,8 @@ struct RbpfParams {
   Pose2 start{};                       // map-frame pose of the first scan
   std::uint64_t seed = 1;
   GridGeometry map_geometry{};
-  // Sized so the default configuration (30 particles, 102.4 m map) reserves under 64 MiB.
+  // Sized so the default configuration (30 particles, 102.4 m map) reserves under 64 MiB; runs
+  // with more particles get more (firmware/run/slam_setup.cpp).
   std::size_t patch_pool_size = 15000;
   std::size_t trajectory_nodes = 65536;
 };
@@ -99,7 +100,18 @@ class Rbpf {
     NodeHandle leaf = kNoNode;
   };
 
-  Pose2 propose(Particle& p, const OdometryDelta& u, double& log_weight_gain);
+  // The improved proposal of one particle (eqs. 6.15-6.21), before the draw: the matched mode,
+  // the Gaussian around it and the weight gain log eta; or `failed` when matching found no
+  // information (then the motion model is sampled, 6.5.4).
+  struct Proposal {
+    bool failed = false;
+    Pose2 mode{};
+    double mean[3] = {0.0, 0.0, 0.0};         // offset of the Gaussian's mean from the mode
+    double chol[3][3] = {{0.0}, {0.0}, {0.0}};  // lower Cholesky factor of its covariance
+    double gain = 0.0;
+  };
+  void compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out);
+  Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
   void resample();
@@ -119,7 +131,13 @@ class Rbpf {
   std::array<Pose2, config::kMaxParticles> new_poses_{};
   std::array<double, config::kMaxParticles> gains_{};
   std::array<std::size_t, config::kMaxParticles> selected_{};
+  // twin_[i] = j < i when particle i is a copy of particle j made by resampling (or the first
+  // scan) and neither has changed since: same map, same pose, hence the same match and the same
+  // proposal; only the draw from it differs. twin_[i] = i otherwise.
+  std::array<std::size_t, config::kMaxParticles> twin_{};
+  std::array<Proposal, config::kMaxParticles> proposals_{};
   std::span<std::uint8_t> touched_{};  // per patch, scratch for the capacity check
+  std::span<std::uint8_t> clones_{};  // per pool patch: clones of it counted by the capacity check
   GridGeometry patch_grid_{};
   bool started_ = false;
   Pose2 last_odometry_{};

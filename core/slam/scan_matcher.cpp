@@ -6,25 +6,19 @@
 
 namespace core {
 
-void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double resolution) {
-  count_ = 0;
-  const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
-  const std::size_t stride = static_cast<std::size_t>(p_.beam_skip < 0 ? 0 : p_.beam_skip) + 1;
-  for (std::size_t i = 0; i < n; i += stride) {
-    const double r = scan.ranges[i];
-    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r <= resolution || r >= scan.range_max ||
-        r > p_.usable_range) {
-      continue;
-    }
-    const double a = mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    const double c = std::cos(a), s = std::sin(a);
-    const double back = r - resolution;
-    beams_[count_++] = {static_cast<float>(mount.x + r * c), static_cast<float>(mount.y + r * s),
-                        static_cast<float>(mount.x + back * c), static_cast<float>(mount.y + back * s)};
-  }
-}
-
 namespace {
+
+constexpr double kInv256 = 1.0 / 256.0;
+constexpr double kNoMatch = 1e300;
+// Poses farther than this from the grid origin (in cells) are treated as seeing nothing, which is
+// what reading outside the map gives; it keeps the integer cell arithmetic below in range.
+constexpr double kFarCells = 1e8;
+
+// floor() for |v| < 2^31 without a library call.
+inline int floor_int(double v) {
+  const int i = static_cast<int>(v);
+  return i - (v < static_cast<double>(i) ? 1 : 0);
+}
 
 // exp(-x) for the score kernel: a cubic Taylor step inside the range the default kernel produces
 // (error < 1e-4 for x < 0.2), the library beyond it.
@@ -33,84 +27,266 @@ inline double exp_neg(double x) {
   return std::exp(-x);
 }
 
-// A cell of the map, read through the patch table once per kernel window where possible.
-struct CellReader {
-  const PatchMap<SlamCell>& map;
-  const GridGeometry& g;
-  const SlamCell* patch = nullptr;  // the patch of the window's centre, when the window fits in it
-  int base_x = 0, base_y = 0;       // that patch's first cell
-
-  static constexpr SlamCell kUnknown{};
-
-  // Prepares for reads in the window [c - reach, c + reach]; returns whether it fits one patch.
-  bool focus(CellIndex c, int reach) {
-    constexpr int kMask = config::kPatchSide - 1;
-    const int lx = c.x & kMask, ly = c.y & kMask;
-    if (!g.contains(c) || lx < reach || ly < reach || lx > kMask - reach || ly > kMask - reach) {
-      patch = nullptr;
-      return false;
-    }
-    base_x = c.x - lx;
-    base_y = c.y - ly;
-    patch = map.patch_cells_of(c);
-    return true;
-  }
-  // Read inside the focused window (fast) or anywhere (slow path through the table).
-  SlamCell at_focused(int x, int y) const {
-    return patch == nullptr ? kUnknown : patch[(y - base_y) * config::kPatchSide + (x - base_x)];
-  }
-  SlamCell at(int x, int y) const { return map.get({x, y}); }
+// A pose in grid-cell units.
+struct Frame {
+  double px, py, c, s;
 };
 
+Frame frame_of(const GridGeometry& g, const Pose2& pose) {
+  const double inv_res = 1.0 / g.resolution;
+  return {(pose.x - g.origin_x) * inv_res, (pose.y - g.origin_y) * inv_res, std::cos(pose.theta), std::sin(pose.theta)};
+}
+
+// The mean endpoint of cell (x, y) in cells, and its squared distance (cells^2) from the endpoint
+// (gx, gy): the expressions both the direct and the cached path use, so they agree to the bit.
+inline void mean_of(int x, int y, std::int8_t mean_x, std::int8_t mean_y, double& mx, double& my) {
+  mx = static_cast<double>(x) + 0.5 + static_cast<double>(mean_x) * kInv256;
+  my = static_cast<double>(y) + 0.5 + static_cast<double>(mean_y) * kInv256;
+}
+inline double mean_d2(double gx, double gy, int x, int y, std::int8_t mean_x, std::int8_t mean_y) {
+  double mx = 0.0, my = 0.0;
+  mean_of(x, y, mean_x, mean_y, mx, my);
+  return (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+}
+
+// Reads cells of one map, through a single patch pointer when a block of cells lies in one
+// patch (the common case: 32 x 32-cell patches, 3 x 3 windows).
+struct Reader {
+  const PatchMap<SlamCell>& map;
+  const SlamCell* patch = nullptr;
+  int base_x = 0, base_y = 0;
+  bool fast = false;
+
+  // Focus on the block [x - reach, x + reach] x [y - reach, y + reach]. Returns false when that
+  // block lies in a single patch that was never written (every read would be "unknown").
+  bool focus(int x, int y, int reach) {
+    constexpr int kMask = config::kPatchSide - 1;
+    const int lx = x & kMask, ly = y & kMask;
+    fast = map.contains({x, y}) && lx >= reach && ly >= reach && lx <= kMask - reach && ly <= kMask - reach;
+    if (!fast) return true;
+    base_x = x - lx;
+    base_y = y - ly;
+    patch = map.patch_cells_of({x, y});
+    return patch != nullptr;
+  }
+  SlamCell at(int x, int y) const {
+    return fast ? patch[(y - base_y) * config::kPatchSide + (x - base_x)] : map.get({x, y});
+  }
+};
+
+// One beam scored by reading the map: the smallest d^2 (cells^2) over the kernel window around
+// endpoint cell (hx, hy), whose "one cell back" neighbour is (ox, oy) away; kNoMatch if none.
+inline double direct_beam(Reader& reader, const std::uint16_t* min_hits, int k, int hx, int hy, int ox, int oy,
+                          double gx, double gy) {
+  double best = kNoMatch;
+  if (!reader.focus(hx, hy, k + 1)) return best;
+  for (int y = hy - k; y <= hy + k; ++y) {
+    for (int x = hx - k; x <= hx + k; ++x) {
+      const SlamCell cell = reader.at(x, y);
+      if (cell.hits < min_hits[cell.visits]) continue;
+      const SlamCell behind = reader.at(x + ox, y + oy);
+      if (behind.hits >= min_hits[behind.visits]) continue;
+      best = std::min(best, mean_d2(gx, gy, x, y, cell.mean_x, cell.mean_y));
+    }
+  }
+  return best;
+}
+
 }  // namespace
+
+void ScanMatcher::set_params(const ScanMatcherParams& p) {
+  p_ = p;
+  // GMapping's fullness test in float, hits > fullness * visits, evaluated once per visit count.
+  const float fullness = static_cast<float>(p_.fullness);
+  min_hits_[0] = 256;  // never visited: never full
+  for (int v = 1; v < 256; ++v) {
+    int h = 0;
+    while (h < 256 && !(static_cast<float>(h) > fullness * static_cast<float>(v))) ++h;
+    min_hits_[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(h);
+  }
+}
+
+Status ScanMatcher::init(Arena& arena) {
+  windows_ = arena.carve<Window>(config::kMaxBeams, "slam_matcher_cache");
+  // On average eight full cells per beam block; a beam beyond the budget is read directly.
+  candidates_ = arena.carve<Candidate>(config::kMaxBeams * 8, "slam_matcher_cache");
+  if (windows_.empty() || candidates_.empty()) return Status::kCapacityExceeded;
+  static_assert(config::kMaxBeams * 8 < 65536, "Window::first is 16 bits");
+  return Status::kOk;
+}
+
+void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double resolution) {
+  count_ = 0;
+  resolution_ = resolution;
+  const double inv_res = 1.0 / resolution;
+  const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
+  const std::size_t stride = static_cast<std::size_t>(p_.beam_skip < 0 ? 0 : p_.beam_skip) + 1;
+  for (std::size_t i = 0; i < n; i += stride) {
+    const double r = scan.ranges[i];
+    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r <= resolution || r >= scan.range_max ||
+        r > p_.usable_range || r * inv_res > kFarCells) {
+      continue;
+    }
+    const double a = mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+    const double c = std::cos(a), s = std::sin(a);
+    const double back = r - resolution;
+    beams_[count_++] = {(mount.x + r * c) * inv_res, (mount.y + r * s) * inv_res, (mount.x + back * c) * inv_res,
+                        (mount.y + back * s) * inv_res};
+  }
+  for (Window& w : windows_) w.count = kUncached;
+}
 
 MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
   MatchResult out;
   const GridGeometry& g = map.geometry();
-  CellReader reader{map.patches(), g};
-  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+  const Frame f = frame_of(g, pose);
+  const double d2_scale = g.resolution * g.resolution;
   const double inv_sigma = 1.0 / p_.sigma;
   const double inv_lsigma = 1.0 / p_.likelihood_sigma;
-  const double inv_res = 1.0 / g.resolution;
-  const double mean_scale = g.resolution / 256.0;
-  const float fullness = static_cast<float>(p_.fullness);
+  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
   const int k = p_.kernel;
-  // Cell coordinates relative to the grid origin; floor() keeps negative (outside) points outside.
-  const auto cell_of = [&](double x, double y) {
-    return CellIndex{GridGeometry::to_index((x - g.origin_x) * inv_res), GridGeometry::to_index((y - g.origin_y) * inv_res)};
-  };
-  const auto full = [fullness](const SlamCell& cell) {
-    return cell.visits != 0 && static_cast<float>(cell.hits) > fullness * static_cast<float>(cell.visits);
-  };
+  Reader reader{map.patches()};
   for (std::size_t i = 0; i < count_; i += stride) {
     const Beam& b = beams_[i];
-    const double hx = pose.x + c * b.hit_x - s * b.hit_y;
-    const double hy = pose.y + s * b.hit_x + c * b.hit_y;
-    const CellIndex hit = cell_of(hx, hy);
-    const CellIndex free = cell_of(pose.x + c * b.free_x - s * b.free_y, pose.y + s * b.free_x + c * b.free_y);
-    const int off_x = free.x - hit.x, off_y = free.y - hit.y;
-    // The window and the free-side cells of every kernel cell, in one patch when possible.
-    const int reach = k + std::max(std::abs(off_x), std::abs(off_y));
-    const bool fast = reader.focus(hit, reach);
-    double best = 1e300;
-    for (int dy = -k; dy <= k; ++dy) {
-      for (int dx = -k; dx <= k; ++dx) {
-        const int x = hit.x + dx, y = hit.y + dy;
-        const SlamCell cell = fast ? reader.at_focused(x, y) : reader.at(x, y);
-        if (!full(cell)) continue;
-        const SlamCell behind = fast ? reader.at_focused(x + off_x, y + off_y) : reader.at(x + off_x, y + off_y);
-        if (full(behind)) continue;
-        const double mx = g.origin_x + (x + 0.5) * g.resolution + cell.mean_x * mean_scale;
-        const double my = g.origin_y + (y + 0.5) * g.resolution + cell.mean_y * mean_scale;
-        const double d2 = (hx - mx) * (hx - mx) + (hy - my) * (hy - my);
-        if (d2 < best) best = d2;
+    ++out.used;
+    ++out.direct;
+    if (far) {
+      out.log_likelihood += p_.null_likelihood;
+      continue;
+    }
+    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
+    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
+    const int hx = floor_int(gx), hy = floor_int(gy);
+    const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
+    const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
+    const double best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
+    if (best < kNoMatch) {
+      const double d2 = best * d2_scale;
+      ++out.matched;
+      out.score += exp_neg(d2 * inv_sigma);
+      out.log_likelihood += -d2 * inv_lsigma;
+    } else {
+      out.log_likelihood += p_.null_likelihood;
+    }
+  }
+  return out;
+}
+
+void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
+  if (windows_.empty()) return;
+  ++anchors_;
+  const GridGeometry& g = map.geometry();
+  const Frame f = frame_of(g, pose);
+  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
+  const int r = p_.kernel + p_.cache_margin;  // block half-size
+  constexpr int kMaxSide = 2 * 8 + 3;         // flags of the block plus one cell around it
+  const int side = 2 * r + 3;
+  Reader reader{map.patches()};
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < count_; ++i) {
+    Window& w = windows_[i];
+    w.count = kUncached;
+    if (far || side > kMaxSide) continue;
+    const Beam& b = beams_[i];
+    w.x = floor_int(f.px + f.c * b.hit_x - f.s * b.hit_y);
+    w.y = floor_int(f.py + f.s * b.hit_x + f.c * b.hit_y);
+    w.first = static_cast<std::uint16_t>(used);
+    // Fullness of the block and one cell around it (the "behind" cells of its border).
+    bool full[kMaxSide][kMaxSide];
+    const bool known = reader.focus(w.x, w.y, r + 1);
+    for (int y = 0; y < side; ++y) {
+      for (int x = 0; x < side; ++x) {
+        if (!known) {
+          full[y][x] = false;
+          continue;
+        }
+        const SlamCell c = reader.at(w.x - r - 1 + x, w.y - r - 1 + y);
+        full[y][x] = c.hits >= min_hits_[c.visits];
       }
     }
+    std::size_t count = 0;
+    bool overflow = false;
+    for (int y = 1; y < side - 1 && !overflow; ++y) {
+      for (int x = 1; x < side - 1; ++x) {
+        if (!full[y][x]) continue;
+        if (used + count >= candidates_.size()) {
+          overflow = true;
+          break;
+        }
+        std::uint16_t free_behind = 0;
+        for (int oy = -1; oy <= 1; ++oy) {
+          for (int ox = -1; ox <= 1; ++ox) {
+            if (!full[y + oy][x + ox]) free_behind = static_cast<std::uint16_t>(free_behind | (1u << ((oy + 1) * 3 + ox + 1)));
+          }
+        }
+        const int cx = w.x - r - 1 + x, cy = w.y - r - 1 + y;
+        const SlamCell c = reader.at(cx, cy);
+        Candidate& out = candidates_[used + count];
+        mean_of(cx, cy, c.mean_x, c.mean_y, out.mx, out.my);
+        out.dx = static_cast<std::int8_t>(x - r - 1);
+        out.dy = static_cast<std::int8_t>(y - r - 1);
+        out.free_behind = free_behind;
+        ++count;
+      }
+    }
+    if (overflow) continue;  // this beam stays uncached: read directly
+    w.count = static_cast<std::uint16_t>(count);
+    used += count;
+  }
+}
+
+MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
+  if (windows_.empty()) return evaluate(map, pose, stride);
+  MatchResult out;
+  const GridGeometry& g = map.geometry();
+  const Frame f = frame_of(g, pose);
+  const double d2_scale = g.resolution * g.resolution;
+  const double inv_sigma = 1.0 / p_.sigma;
+  const double inv_lsigma = 1.0 / p_.likelihood_sigma;
+  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
+  const int k = p_.kernel;
+  const int m = p_.cache_margin;
+  Reader reader{map.patches()};
+  for (std::size_t i = 0; i < count_; i += stride) {
+    const Beam& b = beams_[i];
     ++out.used;
-    if (best < 1e300) {
+    if (far) {
+      ++out.direct;
+      out.log_likelihood += p_.null_likelihood;
+      continue;
+    }
+    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
+    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
+    const int hx = floor_int(gx), hy = floor_int(gy);
+    const Window& w = windows_[i];
+    const int ddx = hx - w.x, ddy = hy - w.y;
+    double best = kNoMatch;
+    if (w.count != kUncached && std::abs(ddx) <= m && std::abs(ddy) <= m) {
+      // Branch-free over the block's few full cells: whether a cell is in this pose's window and
+      // free behind varies from beam to beam and pose to pose, so branches would mispredict.
+      const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
+      const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
+      const unsigned bit = 1u << ((oy + 1) * 3 + ox + 1);
+      const unsigned span = static_cast<unsigned>(2 * k);
+      const Candidate* c = candidates_.data() + w.first;
+      for (std::uint16_t j = 0; j < w.count; ++j) {
+        const unsigned ok = static_cast<unsigned>((c[j].free_behind & bit) != 0) &
+                            static_cast<unsigned>(static_cast<unsigned>(c[j].dx - ddx + k) <= span) &
+                            static_cast<unsigned>(static_cast<unsigned>(c[j].dy - ddy + k) <= span);
+        const double d2 = (gx - c[j].mx) * (gx - c[j].mx) + (gy - c[j].my) * (gy - c[j].my);
+        best = (ok != 0 && d2 < best) ? d2 : best;
+      }
+    } else {
+      ++out.direct;
+      const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
+      const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
+      best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
+    }
+    if (best < kNoMatch) {
+      const double d2 = best * d2_scale;
       ++out.matched;
-      out.score += exp_neg(best * inv_sigma);
-      out.log_likelihood += -best * inv_lsigma;
+      out.score += exp_neg(d2 * inv_sigma);
+      out.log_likelihood += -d2 * inv_lsigma;
     } else {
       out.log_likelihood += p_.null_likelihood;
     }
@@ -119,12 +295,17 @@ MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::si
 }
 
 Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements,
-                         std::size_t stride, MatchResult& result, std::uint32_t& evaluations) const {
+                         std::size_t stride, MatchResult& result, std::uint32_t& evaluations) {
   Pose2 current = start;
-  MatchResult current_result = evaluate(map, current, stride);
+  MatchResult current_result = evaluate_cached(map, current, stride);
+  if (4 * current_result.direct > current_result.used) {
+    anchor(map, current);
+    current_result = evaluate_cached(map, current, stride);
+  }
   ++evaluations;
   int refinement = 0;
   double best_score = -1.0;
+  int last_move = -1;  // the move the previous pass took, while the steps are unchanged
   // GMapping's loop: take the best of six moves while it improves, else halve the steps.
   // Bounded: every pass improves the score or spends a refinement; capped for safety.
   for (int pass = 0; pass < 64; ++pass) {
@@ -132,21 +313,35 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
       ++refinement;
       ldelta *= 0.5;
       adelta *= 0.5;
+      last_move = -1;
     }
     if (!(current_result.score > best_score) && refinement >= refinements) break;
     best_score = current_result.score;
+    // Re-centre the cache once the climb has walked away from it (a quarter of the beams read
+    // the map directly at the current pose); the results do not depend on where it is.
+    if (4 * current_result.direct > current_result.used) {
+      anchor(map, current);
+      current_result.direct = 0;  // (only steers re-anchoring) the current pose is now cached
+    }
     Pose2 best_local = current;
     MatchResult best_local_result = current_result;
+    int best_move = -1;
     const Pose2 moves[6] = {{ldelta, 0, 0}, {-ldelta, 0, 0}, {0, ldelta, 0}, {0, -ldelta, 0}, {0, 0, adelta}, {0, 0, -adelta}};
-    for (const Pose2& m : moves) {
-      const Pose2 candidate{current.x + m.x, current.y + m.y, normalize_angle(current.theta + m.theta)};
-      const MatchResult r = evaluate(map, candidate, stride);
+    for (int j = 0; j < 6; ++j) {
+      // The move opposite to the one just taken leads back to the pose it improved on, whose
+      // score is known to be lower: GMapping evaluates it anyway, we do not.
+      if (last_move >= 0 && j == (last_move ^ 1)) continue;
+      const Pose2& mv = moves[j];
+      const Pose2 candidate{current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
+      const MatchResult r = evaluate_cached(map, candidate, stride);
       ++evaluations;
       if (r.score > best_local_result.score) {
         best_local_result = r;
         best_local = candidate;
+        best_move = j;
       }
     }
+    last_move = best_move;
     current = best_local;
     current_result = best_local_result;
   }
@@ -155,7 +350,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
 }
 
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
-                            std::uint32_t& evaluations) const {
+                            std::uint32_t& evaluations) {
   Pose2 current = start;
   evaluations = 0;
   if (rotation_range > 0.0 && p_.rotation_search_step > 0.0) {
@@ -176,6 +371,8 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
       }
     }
   }
+  // The cache is anchored where the climb starts (re-anchored as it walks).
+  anchor(map, current);
   return climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, 1, best, evaluations);
 }
 

@@ -6,13 +6,25 @@
 //   score      sum exp(-d^2 / sigma)                  (what hill climbing maximises)
 //   likelihood sum -d^2 / likelihood_sigma, or null_likelihood for an unmatched beam
 //                                                      (log p(z | m, x) up to a constant)
+//
+// Speed (docs/benchmarks/slam.md): almost all of an update is spent here, evaluating poses that
+// lie within a cell or two of each other (hill-climbing moves, the proposal's sample grid). So a
+// pose can be evaluated against a *window cache*: for an anchor pose, each beam's full cells in a
+// (2 kernel + 2 margin + 1)^2 block around its endpoint, with their mean endpoints and, per
+// possible "one cell back" direction, whether the cell behind is free. A beam whose window at the
+// evaluated pose lies inside its cached block is scored from that short list; any other beam
+// reads the map. Both paths run the same arithmetic, so a cached evaluation is bit-identical to
+// a direct one (tested); the cache only changes the cost.
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 #include "core/config.hpp"
 #include "core/math/pose2.hpp"
+#include "core/memory/arena.hpp"
 #include "core/slam/slam_map.hpp"
+#include "core/status.hpp"
 #include "hal/laser.hpp"
 
 namespace core {
@@ -36,6 +48,9 @@ struct ScanMatcherParams {
   // The match fails (no information in the scan, thesis 6.5.4) when fewer than this share of
   // the used beams found a partner in the map.
   double min_matched_fraction = 0.25;
+  // Window cache: cells of margin around each beam's kernel window at the anchor pose. A beam
+  // whose endpoint cell moved at most this far from the anchor's is scored from the cache.
+  int cache_margin = 1;
 };
 
 struct MatchResult {
@@ -43,13 +58,17 @@ struct MatchResult {
   double log_likelihood = 0.0;
   std::uint32_t matched = 0;  // beams that found a full cell in the window
   std::uint32_t used = 0;     // beams considered
+  std::uint32_t direct = 0;   // beams scored by reading the map (not from the window cache)
 };
 
 class ScanMatcher {
  public:
-  explicit ScanMatcher(const ScanMatcherParams& p = {}) : p_(p) {}
-  void set_params(const ScanMatcherParams& p) { p_ = p; }
+  explicit ScanMatcher(const ScanMatcherParams& p = {}) { set_params(p); }
+  void set_params(const ScanMatcherParams& p);
   const ScanMatcherParams& params() const { return p_; }
+
+  // Carves the window cache. Without it every evaluation reads the map (same results, slower).
+  Status init(Arena& arena);
 
   // Precomputes the beam endpoints (and the points one cell back) in the robot frame. Called
   // once per scan; the result is shared by every particle.
@@ -58,29 +77,58 @@ class ScanMatcher {
   // `stride` > 1 evaluates every stride-th prepared beam only (coarse searches).
   MatchResult evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride = 1) const;
 
+  // Fills the window cache for `map` around `pose`. evaluate_cached() must then be given the
+  // same map, unchanged.
+  void anchor(const SlamMap& map, const Pose2& pose);
+  // Same result as evaluate(map, pose) (bit for bit), from the cache where it covers a beam.
+  MatchResult evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride = 1) const;
+
   // A heading search over +-rotation_range (0: none), then hill climbing (GMapping's optimiser:
   // six moves, halving steps). Returns the best pose; `best` receives its evaluation;
-  // `evaluations` counts map evaluations spent (coarse ones included).
+  // `evaluations` counts map evaluations spent (coarse ones included). Leaves the window cache
+  // anchored near the returned pose.
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
-                 std::uint32_t& evaluations) const;
+                 std::uint32_t& evaluations);
 
   bool failed(const MatchResult& r) const {
     return r.used == 0 || static_cast<double>(r.matched) < p_.min_matched_fraction * r.used;
   }
   std::size_t beams() const { return count_; }
+  // Cache fills done since construction (for the benchmark's accounting).
+  std::uint64_t anchors() const { return anchors_; }
 
  private:
-  // Hill climbing from `start` with the given first steps and number of halvings.
   Pose2 climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements,
-              std::size_t stride, MatchResult& result, std::uint32_t& evaluations) const;
+              std::size_t stride, MatchResult& result, std::uint32_t& evaluations);
 
   struct Beam {
-    float hit_x, hit_y;    // endpoint in the robot frame
-    float free_x, free_y;  // one cell back along the beam
+    double hit_x, hit_y;    // endpoint in the robot frame, in cells
+    double free_x, free_y;  // one cell back along the beam, in cells
   };
+  // A full cell near a beam's anchor endpoint: its mean endpoint (grid cells), its offset from
+  // the anchor endpoint cell, and bit (oy + 1) * 3 + (ox + 1) set when cell + (ox, oy) is not full.
+  struct Candidate {
+    double mx, my;
+    std::int8_t dx, dy;
+    std::uint16_t free_behind;
+  };
+  struct Window {
+    std::int32_t x = 0, y = 0;    // anchor endpoint cell
+    std::uint16_t first = 0;      // into candidates_
+    std::uint16_t count = kUncached;
+  };
+  static constexpr std::uint16_t kUncached = 0xFFFF;
+
   ScanMatcherParams p_;
   std::array<Beam, config::kMaxBeams> beams_{};
   std::size_t count_ = 0;
+  double resolution_ = 0.05;
+  // full(cell) <=> cell.hits >= min_hits_[cell.visits]: GMapping's occupancy > fullness test
+  // tabulated per visit count (exactly the float comparison, without converting per cell).
+  std::array<std::uint16_t, 256> min_hits_{};
+  std::span<Window> windows_{};
+  std::span<Candidate> candidates_{};
+  std::uint64_t anchors_ = 0;
 };
 
 }  // namespace core

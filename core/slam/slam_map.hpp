@@ -55,8 +55,7 @@ class SlamMap {
   void share_from(const SlamMap& other) { map_.share_from(other.map_); }
 
  private:
-  bool visit(CellIndex c);
-  bool hit(CellIndex c, double x, double y);
+  void record_hit(SlamCell& s, CellIndex c, double x, double y) const;
 
   PatchMap<SlamCell> map_;
 };

@@ -1,5 +1,7 @@
 #include "firmware/run/slam_setup.hpp"
 
+#include <algorithm>
+
 #include "core/config.hpp"
 
 namespace firmware {
@@ -14,6 +16,12 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   const int cells = core::config::kMaxMapCellsPerAxis;
   const double res = 0.05;
   p.map_geometry = {start.x - cells * res / 2.0, start.y - cells * res / 2.0, res, cells, cells};
+  // Right after resampling every particle clones the ~150 patches a scan touches, on top of the
+  // maps: about 350 patches per particle at the peak (Intel and CSAIL). The 30-particle default
+  // keeps the default pool (under 64 MiB reserved); larger filters get what they need, up to the
+  // compile-time cap.
+  const std::size_t wanted = 350 * p.particles;
+  if (wanted > p.patch_pool_size) p.patch_pool_size = std::min(wanted, core::config::kMaxSlamPatches);
   return p;
 }
 

@@ -7,7 +7,8 @@
 namespace firmware {
 
 // The default SLAM map: 100 m x 100 m (kMaxMapCellsPerAxis cells rounded to 64 patches at 5 cm is
-// 102.4 m) centred on the start pose; the default patch pool and trajectory-node pool.
+// 102.4 m) centred on the start pose; the default trajectory-node pool; the default patch pool,
+// raised to 350 patches per particle (capped at kMaxSlamPatches) for large filters.
 core::RbpfParams slam_params(const Options& options, const core::Pose2& start, double usable_range);
 
 }  // namespace firmware

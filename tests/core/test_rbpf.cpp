@@ -158,3 +158,25 @@ TEST_CASE("rbpf: same inputs and seed give bit-identical poses; updates allocate
     CHECK(a.filter->pose(p).theta == b.filter->pose(p).theta);
   }
 }
+
+TEST_CASE("rbpf: copies of one particle share one match and proposal; only the draws differ", "[rbpf]") {
+  // After the first scan every particle holds the same map at the same pose, so the second
+  // update matches once for all of them: exactly the evaluations of a one-particle filter.
+  FilterRig one(1), many(12);
+  one.step(0);
+  many.step(0);
+  REQUIRE(one.step(1) == core::UpdateResult::kUpdated);
+  REQUIRE(many.step(1) == core::UpdateResult::kUpdated);
+  CHECK(one.filter->stats().match_failures == 0);
+  CHECK(many.filter->stats().evaluations == one.filter->stats().evaluations);
+  std::set<double> xs;
+  for (std::size_t p = 0; p < 12; ++p) xs.insert(many.filter->pose(p).x);
+  CHECK(xs.size() == 12);  // one Gaussian, twelve different draws
+  // The maps now differ (each integrated the scan at its own draw): without a resampling in
+  // between, the next update matches every particle separately.
+  if (many.filter->stats().resamplings == 0) {
+    const std::uint64_t before = many.filter->stats().evaluations;
+    many.step(2);
+    CHECK(many.filter->stats().evaluations - before > 6 * before);
+  }
+}

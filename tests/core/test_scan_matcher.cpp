@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "core/math/rng.hpp"
 #include "core/slam/scan_matcher.hpp"
 #include "sim_hal/robot/sim_laser.hpp"
 #include "tests/support/box_world.hpp"
@@ -23,7 +25,7 @@ struct MatcherFixture {
   core::SlamMap map;
   sim::SimLaser laser;
   MatcherFixture() {
-    REQUIRE(pool.init(arena, 64, core::SlamCell{}, "t") == core::Status::kOk);
+    REQUIRE(pool.init(arena, 128, core::SlamCell{}, "t") == core::Status::kOk);
     core::GridGeometry mg = room.g;
     mg.width = 256;
     REQUIRE(map.init(arena, pool, mg) == core::Status::kOk);
@@ -69,4 +71,161 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
     CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.01);
     CHECK_FALSE(matcher.failed(r));
   }
+}
+
+namespace {
+// The matcher's scoring written out plainly (metric units, one beam at a time, every cell read
+// through the map), as the reference the optimised evaluation must reproduce.
+core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserScan& scan,
+                                     const core::ScanMatcherParams& p, const core::Pose2& pose) {
+  core::MatchResult out;
+  const core::GridGeometry& g = map.geometry();
+  const auto full = [&](core::CellIndex c) {
+    const core::SlamCell s = map.cell(c);
+    return s.visits != 0 && static_cast<float>(s.hits) > static_cast<float>(p.fullness) * static_cast<float>(s.visits);
+  };
+  for (std::size_t i = 0; i < scan.beam_count; ++i) {
+    const double r = scan.ranges[i];
+    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r <= g.resolution || r >= scan.range_max ||
+        r > p.usable_range) {
+      continue;
+    }
+    const double a = pose.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+    const double hx = pose.x + r * std::cos(a), hy = pose.y + r * std::sin(a);
+    const double back = r - g.resolution;
+    const core::CellIndex hit = g.cell_of(hx, hy);
+    const core::CellIndex free = g.cell_of(pose.x + back * std::cos(a), pose.y + back * std::sin(a));
+    double best = 1e300;
+    for (int dy = -p.kernel; dy <= p.kernel; ++dy) {
+      for (int dx = -p.kernel; dx <= p.kernel; ++dx) {
+        const core::CellIndex c{hit.x + dx, hit.y + dy};
+        if (!full(c) || full({c.x + free.x - hit.x, c.y + free.y - hit.y})) continue;
+        double mx = 0.0, my = 0.0;
+        map.cell_mean(c, map.cell(c), mx, my);
+        best = std::min(best, (hx - mx) * (hx - mx) + (hy - my) * (hy - my));
+      }
+    }
+    ++out.used;
+    if (best < 1e300) {
+      ++out.matched;
+      out.score += std::exp(-best / p.sigma);
+      out.log_likelihood += -best / p.likelihood_sigma;
+    } else {
+      out.log_likelihood += p.null_likelihood;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("scan matcher evaluation agrees with the plain reference; the window cache changes nothing", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = 0;
+  for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
+    f.map.integrate(f.scan_at(p, t), p, {});
+    t += 200'000;
+  }
+  core::ScanMatcher matcher;
+  REQUIRE(matcher.init(f.arena) == core::Status::kOk);
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  const hal::LaserScan scan = f.scan_at(truth, t);
+  matcher.prepare(scan, {}, 0.05);
+  core::Rng rng(11);
+  std::size_t cached_beams = 0, total_beams = 0;
+  for (int a = 0; a < 20; ++a) {
+    // Anchors up to 10 cm / 0.05 rad from the truth, poses up to 2 cells / 0.03 rad from the anchor
+    // (some beams inside the cache, some outside).
+    const core::Pose2 anchor{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
+                             truth.theta + 0.05 * (2 * rng.uniform() - 1)};
+    matcher.anchor(f.map, anchor);
+    for (int j = 0; j < 30; ++j) {
+      const core::Pose2 x{anchor.x + 0.1 * (2 * rng.uniform() - 1), anchor.y + 0.1 * (2 * rng.uniform() - 1),
+                          anchor.theta + 0.03 * (2 * rng.uniform() - 1)};
+      const core::MatchResult direct = matcher.evaluate(f.map, x);
+      const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
+      const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
+      // The cache only decides where cells are read from: bit-identical results.
+      REQUIRE(cached.score == direct.score);
+      REQUIRE(cached.log_likelihood == direct.log_likelihood);
+      REQUIRE(cached.matched == direct.matched);
+      // The optimised arithmetic (cell units, tabulated fullness, polynomial exp) against the
+      // plain one: the same beams match (up to an endpoint exactly on a cell border), the same
+      // values to rounding.
+      CHECK(std::abs(static_cast<double>(direct.matched) - static_cast<double>(ref.matched)) <= 1.0);
+      CHECK(direct.used == ref.used);
+      CHECK(direct.score == Approx(ref.score).epsilon(1e-3));
+      CHECK(direct.log_likelihood == Approx(ref.log_likelihood).epsilon(1e-3));
+      cached_beams += cached.used - cached.direct;
+      total_beams += cached.used;
+    }
+  }
+  // Both paths were exercised.
+  CHECK(cached_beams > total_beams / 4);
+  CHECK(cached_beams < total_beams);
+}
+
+TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal", "[matcher]") {
+  MatcherFixture f;
+  core::SlamMap reference;
+  REQUIRE(reference.init(f.arena, f.pool, f.map.geometry()) == core::Status::kOk);
+  // The reflection-model update written out plainly: one table lookup per cell.
+  std::size_t reference_refused = 0;
+  const auto integrate_reference = [&](const hal::LaserScan& scan, const core::Pose2& pose) {
+    const core::GridGeometry& g = reference.geometry();
+    core::for_each_beam_cell(
+        scan, pose, g, {},
+        [&](core::CellIndex c) {
+          core::SlamCell* s = reference.patches().mutable_cell(c);
+          if (s == nullptr) {
+            ++reference_refused;
+            return;
+          }
+          if (s->visits == 255) {
+            s->visits = 127;
+            s->hits = static_cast<std::uint8_t>(s->hits / 2);
+          }
+          ++s->visits;
+        },
+        [&](core::CellIndex c, double x, double y) {
+          core::SlamCell* s = reference.patches().mutable_cell(c);
+          if (s == nullptr) {
+            ++reference_refused;
+            return;
+          }
+          if (s->visits == 255) {
+            s->visits = 127;
+            s->hits = static_cast<std::uint8_t>(s->hits / 2);
+          }
+          ++s->visits;
+          ++s->hits;
+          const double ox = std::clamp((x - g.cell_center_x(c.x)) * 256.0 / g.resolution, -127.0, 127.0);
+          const double oy = std::clamp((y - g.cell_center_y(c.y)) * 256.0 / g.resolution, -127.0, 127.0);
+          s->mean_x = static_cast<std::int8_t>(std::lround(s->mean_x + (ox - s->mean_x) / s->hits));
+          s->mean_y = static_cast<std::int8_t>(std::lround(s->mean_y + (oy - s->mean_y) / s->hits));
+        });
+  };
+  hal::TimeUs t = 0;
+  core::Rng rng(3);
+  // Enough scans that visit counts saturate (255 -> halving) in the cells near the poses.
+  for (int i = 0; i < 300; ++i) {
+    const core::Pose2 p{3.0 + 6.0 * rng.uniform(), 2.0 + 4.0 * rng.uniform(), 6.28 * rng.uniform()};
+    const hal::LaserScan scan = f.scan_at(p, t);
+    t += 100'000;
+    CHECK(f.map.integrate(scan, p, {}) == 0);
+    integrate_reference(scan, p);
+  }
+  const core::GridGeometry& g = f.map.geometry();
+  std::size_t differing = 0, saturated = 0, hit_cells = 0;
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      const core::SlamCell a = f.map.cell({x, y}), b = reference.cell({x, y});
+      if (a.hits != b.hits || a.visits != b.visits || a.mean_x != b.mean_x || a.mean_y != b.mean_y) ++differing;
+      if (b.visits >= 128) ++saturated;
+      if (b.hits > 0) ++hit_cells;
+    }
+  }
+  CHECK(reference_refused == 0);
+  CHECK(differing == 0);
+  CHECK(saturated > 0);
+  CHECK(hit_cells > 500);
 }
