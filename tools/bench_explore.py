@@ -9,7 +9,7 @@ matters (explored percentage, termination), plus the ratios the issue asks for (
 in path length, IG_CL against IG in integrated scans), computed per seed and given as medians.
 
   tools/bench_explore.py --build build [--worlds office,corridor,hall] [--strategies cl,ig,ig_win,ig_cl,count]
-                         [--seeds 1,2,3] [--pose truth|slam] [--particles 30] [--jobs 2]
+                         [--seeds 1,2,3] [--pose truth|slam] [--particles 30] [--jobs 2] [--extra '--alpha 0.2']
   tools/bench_explore.py --build build --decision-world       # decision time on a 40 m x 40 m world
 """
 import argparse
@@ -62,6 +62,7 @@ def main():
     ap.add_argument("--pose", default="truth", choices=["truth", "slam"])
     ap.add_argument("--particles", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--extra", default="", help="more onboard flags for every run, e.g. '--alpha 0.2'")
     ap.add_argument("--decision-world", action="store_true",
                     help="write a 40 m x 40 m world of rooms and time IG_CL's decisions on it")
     a = ap.parse_args()
@@ -75,11 +76,13 @@ def main():
     jobs = [(w, st, sd) for w in worlds for st in strategies for sd in seeds]
     rows = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        futures = [pool.submit(run_one, a.build, w, st, sd, a.pose, a.particles, []) for (w, st, sd) in jobs]
+        futures = [pool.submit(run_one, a.build, w, st, sd, a.pose, a.particles, a.extra.split())
+                   for (w, st, sd) in jobs]
         for f in futures:
             rows.append(f.result())
 
     print(f"pose: {a.pose}" + (f", {a.particles} particles" if a.pose == "slam" else "") +
+          (f"; extra flags: {a.extra}" if a.extra else "") +
           f"; seeds {a.seeds}; medians over seeds, worst seed in brackets\n")
     print("| world | strategy | ended on its own | termination | path m | integrated scans | explored % (worst) |"
           " cells above entropy threshold | simulated s | decision median ms | decision max ms | collisions |"

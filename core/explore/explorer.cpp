@@ -68,7 +68,8 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
       }
       if (path_done) {
         ++stats_.arrivals;
-        // A target still unexplored after the robot stood on it cannot be explored from there.
+        // The robot stood on the target and saw what can be seen from there: never again. (A
+        // truncated path ends short of its target, which stays a candidate.)
         if (!path_truncated_) blacklist(target_.x, target_.y);
         start_decision();
       } else if (blocked) {
