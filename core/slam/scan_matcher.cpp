@@ -136,13 +136,31 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
   for (Window& w : windows_) w.count = kUncached;
 }
 
+namespace {
+
+// The endpoint kernel's contribution of one beam whose nearest full cell lies sqrt(best) cells
+// away (kNoMatch: none in the window), shared by the direct and the cached evaluation.
+struct BeamScorer {
+  double d2_scale, inv_sigma, inv_lsigma, null_likelihood;
+  void add(MatchResult& out, double best) const {
+    if (best < kNoMatch) {
+      const double d2 = best * d2_scale;
+      ++out.matched;
+      out.score += exp_neg(d2 * inv_sigma);
+      out.log_likelihood += -d2 * inv_lsigma;
+    } else {
+      out.log_likelihood += null_likelihood;
+    }
+  }
+};
+
+}  // namespace
+
 MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
   MatchResult out;
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
-  const double d2_scale = g.resolution * g.resolution;
-  const double inv_sigma = 1.0 / p_.sigma;
-  const double inv_lsigma = 1.0 / p_.likelihood_sigma;
+  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / p_.sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
   const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
   const int k = p_.kernel;
   Reader reader{map.patches()};
@@ -160,14 +178,7 @@ MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::si
     const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
     const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
     const double best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
-    if (best < kNoMatch) {
-      const double d2 = best * d2_scale;
-      ++out.matched;
-      out.score += exp_neg(d2 * inv_sigma);
-      out.log_likelihood += -d2 * inv_lsigma;
-    } else {
-      out.log_likelihood += p_.null_likelihood;
-    }
+    scorer.add(out, best);
   }
   return out;
 }
@@ -240,9 +251,7 @@ MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, 
   MatchResult out;
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
-  const double d2_scale = g.resolution * g.resolution;
-  const double inv_sigma = 1.0 / p_.sigma;
-  const double inv_lsigma = 1.0 / p_.likelihood_sigma;
+  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / p_.sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
   const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
   const int k = p_.kernel;
   const int m = p_.cache_margin;
@@ -282,14 +291,7 @@ MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, 
       const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
       best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
     }
-    if (best < kNoMatch) {
-      const double d2 = best * d2_scale;
-      ++out.matched;
-      out.score += exp_neg(d2 * inv_sigma);
-      out.log_likelihood += -d2 * inv_lsigma;
-    } else {
-      out.log_likelihood += p_.null_likelihood;
-    }
+    scorer.add(out, best);
   }
   return out;
 }

@@ -8,23 +8,12 @@
 #include <vector>
 
 #include "core/plan/cost_map.hpp"
+#include "tests/support/plan_picture.hpp"
 
 namespace {
 
-struct Picture {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> bytes;
-  core::PlanGrid grid(double resolution = 0.05) const { return {width, height, resolution, bytes}; }
-};
-
-Picture filled(int w, int h, std::uint8_t v) {
-  Picture p;
-  p.width = w;
-  p.height = h;
-  p.bytes.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), v);
-  return p;
-}
+using test_support::filled;
+using test_support::Picture;
 
 // Random bytes: ~10 % unknown, ~8 % obstacles, the rest random probabilities below 0.65.
 Picture random_picture(int w, int h, unsigned seed) {

@@ -8,32 +8,12 @@
 #include <vector>
 
 #include "core/plan/frontiers.hpp"
+#include "tests/support/plan_picture.hpp"
 
 namespace {
 
-struct Picture {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> bytes;
-  core::PlanGrid grid() const { return {width, height, 0.05, bytes}; }
-};
-
-// Row i of the picture is y = i: '#' occupied, '.' free, '?' unknown, a digit d is p = d / 10.
-Picture picture(const std::vector<std::string>& rows) {
-  Picture p;
-  p.height = static_cast<int>(rows.size());
-  p.width = static_cast<int>(rows.front().size());
-  for (const std::string& r : rows) {
-    REQUIRE(static_cast<int>(r.size()) == p.width);
-    for (char c : r) {
-      p.bytes.push_back(c == '#'   ? std::uint8_t{200}
-                        : c == '.' ? std::uint8_t{0}
-                        : c == '?' ? core::kPlanUnknown
-                                   : static_cast<std::uint8_t>((c - '0') * 20));
-    }
-  }
-  return p;
-}
+using test_support::Picture;
+using test_support::picture;
 
 // The cells marked 'F' in an expected picture, as grid indices.
 std::set<int> marked(const std::vector<std::string>& rows) {

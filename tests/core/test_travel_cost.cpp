@@ -12,37 +12,17 @@
 
 #include "core/plan/path_simplify.hpp"
 #include "core/plan/travel_cost.hpp"
+#include "tests/support/plan_picture.hpp"
 
 namespace {
+
+using test_support::filled;
+using test_support::Picture;
+using test_support::picture;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-
-struct Picture {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> bytes;
-  core::PlanGrid grid(double resolution) const { return {width, height, resolution, bytes}; }
-};
-
-// Row i of the picture is y = i: '#' occupied, '.' free, '?' unknown.
-Picture picture(const std::vector<std::string>& rows) {
-  Picture p;
-  p.height = static_cast<int>(rows.size());
-  p.width = static_cast<int>(rows.front().size());
-  for (const std::string& r : rows)
-    for (char c : r) p.bytes.push_back(c == '#' ? 200 : c == '?' ? core::kPlanUnknown : 0);
-  return p;
-}
-
-Picture filled(int w, int h, std::uint8_t v) {
-  Picture p;
-  p.width = w;
-  p.height = h;
-  p.bytes.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), v);
-  return p;
-}
 
 // ~15 % obstacles, ~5 % unknown, the rest random probabilities (random per-cell costs).
 Picture random_picture(int w, int h, unsigned seed) {
