@@ -26,8 +26,9 @@ inline constexpr std::size_t kMaxPatches = 16384;
 
 // --- Particle filter (issue 3) -------------------------------------------------------------------
 inline constexpr std::size_t kMaxParticles = 128;
-// Patches shared by all particles' maps (4 KiB each): the default run uses 15000 (docs/memory.md).
-inline constexpr std::size_t kMaxSlamPatches = 16384;
+// Patches shared by all particles' maps (4 KiB each): the default run uses 15000 (docs/memory.md);
+// runs above 42 particles take 500 per particle up to this cap (firmware/run/slam_setup.cpp).
+inline constexpr std::size_t kMaxSlamPatches = 36864;
 // Poses evaluated around the matched mode for the improved proposal: at most 5 per axis.
 inline constexpr int kMaxProposalStepsPerSide = 2;
 inline constexpr std::size_t kMaxProposalSamples = 125;
