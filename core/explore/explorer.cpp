@@ -273,6 +273,18 @@ bool Explorer::add_candidate(int cell, const Pose2& pose) {
   return true;
 }
 
+// The region's reachable frontier cell with the least travel cost, or -1.
+int Explorer::cheapest_cell(const FrontierRegion& r, bool skip_blacklisted) const {
+  const std::span<const int> cells = frontiers_.cells();
+  int best = -1;
+  for (int k = r.first; k < r.first + r.count; ++k) {
+    const int c = cells[static_cast<std::size_t>(k)];
+    if (!travel_.reachable(c) || (skip_blacklisted && blacklisted(cell_x(c), cell_y(c)))) continue;
+    if (best < 0 || travel_.value(c) < travel_.value(best)) best = c;
+  }
+  return best;
+}
+
 void Explorer::collect_candidates(const Pose2& pose) {
   candidates_.clear();
   const std::span<const int> cells = frontiers_.cells();
@@ -280,12 +292,7 @@ void Explorer::collect_candidates(const Pose2& pose) {
   if (!needs_gain(params_.selection.strategy)) {
     // The closest strategies need one candidate per region: its cheapest reachable cell.
     for (const FrontierRegion& r : regions) {
-      int best = -1;
-      for (int k = r.first; k < r.first + r.count; ++k) {
-        const int c = cells[static_cast<std::size_t>(k)];
-        if (!travel_.reachable(c) || blacklisted(cell_x(c), cell_y(c))) continue;
-        if (best < 0 || travel_.value(c) < travel_.value(best)) best = c;
-      }
+      const int best = cheapest_cell(r, /*skip_blacklisted=*/true);
       (void)add_candidate(best >= 0 ? best : r.representative, pose);
     }
     stats_.last_candidates = candidates_.size();
@@ -302,11 +309,7 @@ void Explorer::collect_candidates(const Pose2& pose) {
   }
   for (const FrontierRegion& r : regions) {
     // Each region's cheapest cell (CL's candidate), so gain strategies can choose what CL would.
-    int cheapest = -1;
-    for (int k = r.first; k < r.first + r.count; ++k) {
-      const int c = cells[static_cast<std::size_t>(k)];
-      if (travel_.reachable(c) && (cheapest < 0 || travel_.value(c) < travel_.value(cheapest))) cheapest = c;
-    }
+    const int cheapest = cheapest_cell(r, /*skip_blacklisted=*/false);
     if (cheapest >= 0) (void)add_candidate(cheapest, pose);
     // Start half a stride in, so a short region is represented by its middle.
     const int offset = r.count > stride ? stride / 2 : r.count / 2;

@@ -149,6 +149,7 @@ class Explorer {
   bool block_explored(int px, int py) const;
   void collect_candidates(const Pose2& pose);
   bool add_candidate(int cell, const Pose2& pose);
+  int cheapest_cell(const FrontierRegion& r, bool skip_blacklisted) const;
   int reachable_viewpoint_near(int cell) const;
   void finish_decision(const Pose2& pose);
   bool blacklisted(double x, double y) const;
