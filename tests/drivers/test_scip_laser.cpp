@@ -47,6 +47,11 @@ struct Rig {
     source.push(scan);
     return next_result(emu, laser, now, out);
   }
+  // The same, while a fault is active: reads before the scan arrives still report the fault.
+  ReadStatus deliver_through_fault(hal::TimeUs now) {
+    source.push(scan);
+    return serial_test::next_scan(emu, laser, now, out);
+  }
 };
 
 }  // namespace
@@ -174,7 +179,7 @@ TEST_CASE("SCIP driver: a sensor that stops talking is detected, and recovery fo
     return rig.laser.state() == SerialLaserState::kStreaming;
   }));
   CHECK(rig.laser.serial_counters().restarts >= 1);
-  REQUIRE(rig.deliver(now + 1000) == ReadStatus::kOk);
+  REQUIRE(rig.deliver_through_fault(now + 1000) == ReadStatus::kOk);
   CHECK(rig.laser.state() == SerialLaserState::kStreaming);
   CHECK(rig.laser.serial_counters().stalls == 1);
   CHECK(rig.laser.counters().errors == 1);
@@ -198,7 +203,8 @@ TEST_CASE("SCIP driver: hardware-error status while streaming is a fault", "[sci
   CHECK(rig.deliver(1000) == ReadStatus::kError);
   CHECK(rig.laser.serial_counters().device_errors == 1);
   CHECK(rig.laser.counters().errors == 1);
-  REQUIRE(rig.deliver(2000) == ReadStatus::kOk);  // the next good scan clears the fault
+  REQUIRE(rig.deliver_through_fault(2000) == ReadStatus::kOk);  // the next good scan clears the fault
+  CHECK(next_result(rig.emu, rig.laser, 3000, rig.out, 5) == ReadStatus::kNoData);
 }
 
 TEST_CASE("SCIP driver: no sensor at all fails the start-up, counted once per attempt", "[scip]") {

@@ -90,4 +90,21 @@ hal::ReadStatus next_result(Emulator& emu, drivers::SerialLaser& laser, hal::Tim
   return last;
 }
 
+// Steps until a scan comes out. After a fault the driver keeps answering kError on every read
+// that brings no fresh scan (the fault is still active until a good scan clears it), so how many
+// kError reads come first depends on how the kernel splits the frame across reads.
+template <typename Emulator>
+hal::ReadStatus next_scan(Emulator& emu, drivers::SerialLaser& laser, hal::TimeUs now, hal::LaserScan& out,
+                          int max_steps = 400) {
+  hal::ReadStatus last = hal::ReadStatus::kNoData;
+  step_until(
+      emu, laser, now, out,
+      [&](hal::ReadStatus st) {
+        last = st;
+        return st == hal::ReadStatus::kOk;
+      },
+      max_steps);
+  return last;
+}
+
 }  // namespace serial_test

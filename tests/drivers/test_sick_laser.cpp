@@ -52,6 +52,11 @@ struct Rig {
     source.push(scan);
     return next_result(emu, laser, now, out);
   }
+  // The same, while a fault is active: reads before the scan arrives still report the fault.
+  ReadStatus deliver_through_fault(hal::TimeUs now) {
+    source.push(scan);
+    return serial_test::next_scan(emu, laser, now, out);
+  }
 };
 
 void check_matches_source(const hal::LaserScan& o, const hal::LaserScan& src, int stride) {
@@ -180,7 +185,7 @@ TEST_CASE("SICK driver: an error status byte is a fault, then stall detection an
   CHECK(rig.deliver(1000) == ReadStatus::kError);
   CHECK(rig.laser.serial_counters().device_errors == 1);
   rig.emu.set_status(0x00);
-  REQUIRE(rig.deliver(2000) == ReadStatus::kOk);
+  REQUIRE(rig.deliver_through_fault(2000) == ReadStatus::kOk);
 
   rig.emu.set_stalled(true);
   rig.source.push(rig.scan);
@@ -192,7 +197,7 @@ TEST_CASE("SICK driver: an error status byte is a fault, then stall detection an
   REQUIRE(serial_test::step_until(rig.emu, rig.laser, 3'600'000, rig.out,
                                   [&](ReadStatus) { return rig.laser.state() == SerialLaserState::kStreaming; }));
   CHECK(rig.laser.serial_counters().restarts == 1);
-  REQUIRE(rig.deliver(3'700'000) == ReadStatus::kOk);
+  REQUIRE(rig.deliver_through_fault(3'700'000) == ReadStatus::kOk);
   CHECK(rig.laser.serial_counters().stalls == 1);
 }
 
