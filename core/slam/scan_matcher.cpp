@@ -375,7 +375,15 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
   }
   // The cache is anchored where the climb starts (re-anchored as it walks).
   anchor(map, current);
-  return climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, 1, best, evaluations);
+  current = climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, 1, best, evaluations);
+  if (p_.refine_sigma > 0.0) {
+    const double wide = p_.sigma;
+    p_.sigma = p_.refine_sigma;
+    current = climb(map, current, p_.refine_linear_step, p_.refine_angular_step, p_.refine_refinements, 1, best,
+                    evaluations);
+    p_.sigma = wide;
+  }
+  return current;
 }
 
 }  // namespace core

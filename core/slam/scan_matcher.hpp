@@ -32,7 +32,9 @@ namespace core {
 struct ScanMatcherParams {
   double sigma = 0.05;              // m^2 in exp(-d^2/sigma): GMapping `sigma`
   double likelihood_sigma = 0.075;  // GMapping `lsigma`
-  double null_likelihood = -0.5;    // log-likelihood of a beam that matches nothing (GMapping)
+  // Log-likelihood of a beam that matches nothing: GMapping's nullLikelihood (-0.5) divided by
+  // lsigma, which is what its likelihoodAndScore() adds (noHit = nullLikelihood / lsigma).
+  double null_likelihood = -0.5 / 0.075;
   int kernel = 1;                   // window half-size in cells: GMapping `kernelSize`
   double fullness = 0.1;            // occupancy above which a cell can match (GMapping)
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
@@ -40,6 +42,16 @@ struct ScanMatcherParams {
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
   int refinements = 5;              // step halvings (GMapping `iterations`)
+  // After the climb on the wide kernel, a second climb from its result on the sharp kernel
+  // exp(-d^2 / refine_sigma) (0: none). The wide kernel is nearly flat inside its window (0.9-1.0
+  // per matched beam), so it mostly counts matched beams and its climb stops anywhere on a
+  // plateau; the sharp one (d = 5 cm scores e^-1) pulls the endpoints onto the cell means. The
+  // wide climb keeps its basin for Intel's large odometry errors. Values from ten-seed runs on
+  // Intel (docs/benchmarks/slam.md).
+  double refine_sigma = 0.0025;      // m^2
+  double refine_linear_step = 0.02;  // m
+  double refine_angular_step = 0.01; // rad
+  int refine_refinements = 4;
   // Before hill climbing, headings within +-search_range of the start are tried in steps of
   // search_step on every search_stride-th beam, and the climb starts from the best: raw odometry
   // heading errors of 10-25 deg between updates (Intel) are outside hill climbing's basin.

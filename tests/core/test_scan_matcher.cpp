@@ -73,6 +73,50 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
   }
 }
 
+TEST_CASE("scan matcher: the sharp-kernel refinement lands closer to the truth than the wide climb", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = 0;
+  for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
+    f.map.integrate(f.scan_at(p, t), p, {});
+    t += 200'000;
+  }
+  core::ScanMatcherParams wide_only;
+  wide_only.refine_sigma = 0.0;
+  core::ScanMatcher wide(wide_only);
+  core::ScanMatcher refined;  // defaults: the wide climb, then the sharp one
+  REQUIRE(refined.params().refine_sigma > 0.0);
+  core::Rng rng(11);
+  double wide_sum = 0.0, refined_sum = 0.0, refined_worst = 0.0, refined_worst_theta = 0.0;
+  int trials = 0;
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    wide.prepare(scan, {}, 0.05);
+    refined.prepare(scan, {}, 0.05);
+    for (int k = 0; k < 8; ++k) {
+      const core::Pose2 start{truth.x + 0.06 * rng.gaussian(), truth.y + 0.06 * rng.gaussian(),
+                              truth.theta + 0.03 * rng.gaussian()};
+      core::MatchResult r;
+      std::uint32_t evals = 0;
+      const core::Pose2 a = wide.optimize(f.map, start, 0.1, r, evals);
+      const core::Pose2 b = refined.optimize(f.map, start, 0.1, r, evals);
+      const double ea = std::hypot(a.x - truth.x, a.y - truth.y);
+      const double eb = std::hypot(b.x - truth.x, b.y - truth.y);
+      wide_sum += ea;
+      refined_sum += eb;
+      refined_worst = std::max(refined_worst, eb);
+      refined_worst_theta = std::max(refined_worst_theta, std::abs(core::normalize_angle(b.theta - truth.theta)));
+      ++trials;
+    }
+  }
+  INFO("mean position error: wide " << wide_sum / trials << " m, refined " << refined_sum / trials << " m; refined worst "
+                                     << refined_worst << " m, " << refined_worst_theta << " rad");
+  CHECK(refined_sum < 0.5 * wide_sum);
+  CHECK(refined_sum / trials < 0.01);
+  CHECK(refined_worst < 0.025);
+  CHECK(refined_worst_theta < 0.004);
+}
+
 namespace {
 // The matcher's scoring written out plainly (metric units, one beam at a time, every cell read
 // through the map), as the reference the optimised evaluation must reproduce.

@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Perturbation benchmark: SLAM on GMapping-corrected logs whose odometry was replaced by seeded noise.
+
+For each dataset and seed, tools/eval/perturb_log turns the corrected log into SLAM input (the
+corrected scan poses are the reference; the odometry is the reference motion perturbed with the
+documented model, docs/replay.md section 5) and writes relations between reference scan pairs
+(every pair up to 5 scans apart plus 1000 seeded random far pairs). Then
+  onboard --hal replay --log NOISY --mode slam --particles N --seed S
+runs (pinned to one core with taskset when available) and tools/eval/kummerle_eval scores its
+trajectory.txt, and the noisy odometry alone, against those relations. Prints a Markdown table.
+
+  tools/bench_perturb.py --build build [--datasets aces,fhw,fr079,killian] [--seeds 3]
+                         [--particles 30] [--killian-particles 30,80]
+"""
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DATA = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "data"))
+LOGS = {
+    "aces": "aces/aces_publicb.gfs.log",
+    "fhw": "fhw/fhw-corrected.log.gz",
+    "fr079": "fr079/freiburg-079-corrected.log.gz",
+    "killian": "mit-killian/infinite-corridor-corrected.log.gz",
+}
+
+
+def run(cmd):
+    return subprocess.run(cmd, check=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def score(build, trajectory, relations):
+    r = subprocess.run([os.path.join(build, "tools/eval/kummerle_eval"), "--trajectory", trajectory, "--relations",
+                        relations, "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return json.loads(r.stdout) if r.returncode == 0 else None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--datasets", default="aces,fhw,fr079,killian")
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--particles", default="30")
+    ap.add_argument("--killian-particles", default="30,80")
+    args = ap.parse_args()
+    onboard = os.path.join(args.build, "firmware/onboard")
+    perturb = os.path.join(args.build, "tools/eval/perturb_log")
+    for exe in (onboard, perturb):
+        if not os.access(exe, os.X_OK):
+            print(f"bench_perturb: no executable at {exe}", file=sys.stderr)
+            return 2
+    tmp = tempfile.mkdtemp(prefix="bench-perturb-")
+    pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
+    print("| dataset | scans | particles | seed | odometry only: trans. err. m | SLAM trans. err. m (mean +/- std) | "
+          "SLAM rot. err. deg | SLAM max trans. err. m | relations used | updates | refused | mean ms/update | "
+          "p99 ms | reserved MiB | allocations after init |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    summary = {}
+    for name in args.datasets.split(","):
+        counts = args.killian_particles if name == "killian" else args.particles
+        for seed in range(1, args.seeds + 1):
+            noisy = os.path.join(tmp, f"{name}-{seed}.log.gz")
+            rel = os.path.join(tmp, f"{name}-{seed}.relations")
+            odo = os.path.join(tmp, f"{name}-{seed}-odometry.txt")
+            run([perturb, "--in", os.path.join(DATA, LOGS[name]), "--out", noisy, "--relations", rel, "--seed",
+                 str(seed), "--noisy", odo])
+            baseline = score(args.build, odo, rel)
+            scans = sum(1 for _ in open(odo))
+            for n in [int(x) for x in counts.split(",")]:
+                out = os.path.join(tmp, f"{name}-{seed}-{n}")
+                run(pin + [onboard, "--hal", "replay", "--log", noisy, "--mode", "slam", "--particles", str(n),
+                           "--seed", str(seed), "--no-progress", "--out", out])
+                s = json.load(open(os.path.join(out, "summary.json")))
+                est = next(t for t in s["tasks"] if t["name"] == "estimate")
+                r = score(args.build, os.path.join(out, "trajectory.txt"), rel)
+                t = r["translational_m"] if r else None
+                summary.setdefault((name, n), []).append(t["mean"] if t else float("nan"))
+                print(f"| {name} | {scans} | {n} | {seed} | "
+                      f"{baseline['translational_m']['mean']:.3f} | "
+                      + (f"{t['mean']:.3f} +/- {t['std']:.3f} | {r['rotational_deg']['mean']:.2f} | {t['max']:.3f} | "
+                         f"{r['used']} | " if r else "n/a | n/a | n/a | 0 | ")
+                      + f"{s['slam']['updates']} | {s['slam']['refused_updates']} | {est['mean_us'] / 1000:.1f} | "
+                      f"{est['p99_us'] / 1000:.1f} | {s['memory']['reserved_bytes'] / 2**20:.1f} | "
+                      f"{s['allocations_after_init']} |", flush=True)
+    print("\n| dataset | particles | seeds | mean of the per-seed mean trans. err. m | worst seed |")
+    print("|---|---|---|---|---|")
+    for (name, n), v in summary.items():
+        print(f"| {name} | {n} | {len(v)} | {statistics.mean(v):.3f} | {max(v):.3f} |")
+    shutil.rmtree(tmp)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
