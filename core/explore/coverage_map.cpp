@@ -18,10 +18,13 @@ using Lanes = std::array<float, kLanes>;
 // of 4 (lanes past the bins are 0 or multiplied by 0), in fixed-width loops over local arrays:
 // the compiler vectorises those at -O2, and 11 bins cost 3 vectors, not 4.
 
+// The kernels are forced inline: out of line (GCC's choice at -O2) every Lanes argument went
+// through memory, and lane_sum alone took a fifth of a decision's gain time (measured, 40 m map).
+
 // Four partial sums: a serial float sum is a chain of dependent adds the compiler may not
 // reorder on its own.
 template <std::size_t N>
-float lane_sum(const Lanes& x) {
+[[gnu::always_inline]] inline float lane_sum(const Lanes& x) {
   std::array<float, 4> s{};
   for (std::size_t j = 0; j < N; j += 4) {
     for (std::size_t k = 0; k < 4; ++k) s[k] += x[j + k];
@@ -32,7 +35,7 @@ float lane_sum(const Lanes& x) {
 // x ln x of every lane, 0 for x = 0. The logarithm is Cephes' logf (~1e-7 relative error),
 // written out because std::log was most of the cost of an update and this loop vectorises.
 template <std::size_t N>
-Lanes x_log_x(const Lanes& x) {
+[[gnu::always_inline]] inline Lanes x_log_x(const Lanes& x) {
   Lanes out;
   for (std::size_t i = 0; i < N; ++i) {
     // x = (1 + f) 2^e with 1 + f in [sqrt(1/2), sqrt(2)), which keeps the polynomial's argument
@@ -59,8 +62,10 @@ Lanes x_log_x(const Lanes& x) {
 // The posterior of `prior` under the likelihood (1 - u) gauss + u, with every bin held at the
 // floor, renormalised into `post`; its entropy into `entropy`. False (nothing written) when no
 // bin had any likelihood left, which only a tiny sigma with no uniform term can do.
+// `post` may be null: only the entropy is wanted (outlook()).
 template <std::size_t N>
-bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, float u, Lanes& post, float& entropy) {
+[[gnu::always_inline]] inline bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, float u,
+                                             Lanes* post, float& entropy) {
   const float w = 1.0f - u;
   Lanes p;
   for (std::size_t i = 0; i < N; ++i) p[i] = prior[i] * (w * gauss[i] + u * active[i]);
@@ -73,12 +78,23 @@ bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, floa
   const float total = lane_sum<N>(p);
   const float inv_total = 1.0f / total;
   entropy = (total - 1.0f) - inv_total * lane_sum<N>(x_log_x<N>(p));
-  for (std::size_t i = 0; i < N; ++i) post[i] = p[i] * inv_total;
+  if (post != nullptr) {
+    for (std::size_t i = 0; i < N; ++i) (*post)[i] = p[i] * inv_total;
+  }
   return true;
 }
 
+// The entropies after a 'passed' (gauss0) and an 'endpoint' (gauss1) observation, both from one
+// read of the prior and without the posteriors: the same operations as update() (so the same
+// bits), inlined into one function. False when either has no likelihood left (see posterior()).
 template <std::size_t N>
-float expected_coverage(const float* cell, const Lanes& coverage) {
+bool both_entropies(const float* prior, const Lanes& gauss0, const Lanes& gauss1, const Lanes& active, float u,
+                    float& h0, float& h1) {
+  return posterior<N>(prior, gauss0, active, u, nullptr, h0) && posterior<N>(prior, gauss1, active, u, nullptr, h1);
+}
+
+template <std::size_t N>
+[[gnu::always_inline]] inline float expected_coverage(const float* cell, const Lanes& coverage) {
   Lanes m;
   for (std::size_t i = 0; i < N; ++i) m[i] = cell[i] * coverage[i];
   return lane_sum<N>(m);
@@ -116,6 +132,7 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   probs_ = {};
   entropy_ = {};
   observed_ = {};
+  uniform_outlook_ = {};
   const bool valid = p.bins >= 2 && p.bins <= config::kMaxCoverageBins && std::isfinite(p.sigma) && p.sigma > 0.0 &&
                      p.uniform_base >= 0.0 && p.uniform_base <= 1.0 && p.uniform_per_m >= 0.0 &&
                      std::isfinite(p.uniform_per_m) && p.uniform_max >= 0.0 && p.uniform_max <= 1.0;
@@ -128,7 +145,11 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   std::span<float> probs = arena.carve<float>(cells * bins + kLanes, kModule);
   std::span<float> entropy = arena.carve<float>(cells, kModule);
   std::span<std::uint8_t> observed = arena.carve<std::uint8_t>(cells, kModule);
-  if (probs.empty() || entropy.empty() || observed.empty()) return Status::kCapacityExceeded;
+  std::span<UniformOutlook> uniform_outlook = arena.carve<UniformOutlook>(kUniformOutlooks, kModule);
+  if (probs.empty() || entropy.empty() || observed.empty() || uniform_outlook.empty()) {
+    return Status::kCapacityExceeded;
+  }
+  std::fill(uniform_outlook.begin(), uniform_outlook.end(), UniformOutlook{kNoEntry, 0.0f, 0.0f});
 
   params_ = p;
   bins_ = p.bins;
@@ -141,6 +162,7 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   probs_ = probs;
   entropy_ = entropy;
   observed_ = observed;
+  uniform_outlook_ = uniform_outlook;
   active_ = {};
   coverage_ = {};
   for (std::size_t i = 0; i < bins; ++i) {
@@ -184,7 +206,7 @@ float CoverageMap::uniform_weight(double d) const {
 float CoverageMap::update(const float* cell, const Bins& gauss, float u, float* out) const {
   Lanes post;
   float h = 0.0f;
-  const bool updated = with_lanes(lanes_, [&](auto n) { return posterior<n>(cell, gauss, active_, u, post, h); });
+  const bool updated = with_lanes(lanes_, [&](auto n) { return posterior<n>(cell, gauss, active_, u, &post, h); });
   if (!updated) {
     post = {};
     std::copy_n(cell, bins_, post.begin());
@@ -227,6 +249,22 @@ double CoverageMap::entropy(CellIndex c) const {
   return geometry_.contains(c) ? static_cast<double>(entropy_[index(c)]) : max_entropy_;
 }
 
+void CoverageMap::entropies_after(const float* cell, float u, float& passed, float& endpoint) const {
+  const bool both = with_lanes(lanes_, [&](auto n) {
+    return both_entropies<n>(cell, gauss_[0], gauss_[1], active_, u, passed, endpoint);
+  });
+  if (both) {
+    // update()'s clamp: rounding must not make a cell look more uncertain than an unobserved one.
+    const float h_max = static_cast<float>(max_entropy_);
+    passed = std::clamp(passed, 0.0f, h_max);
+    endpoint = std::clamp(endpoint, 0.0f, h_max);
+  } else {
+    Bins scratch;
+    passed = update(cell, gauss_[0], u, scratch.data());
+    endpoint = update(cell, gauss_[1], u, scratch.data());
+  }
+}
+
 CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
   if (!geometry_.contains(c) || !usable_distance(d)) {
     const double h = entropy(c);
@@ -235,9 +273,20 @@ CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
   const std::size_t i = index(c);
   const float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
   const float u = uniform_weight(d);
-  Bins scratch;
-  const float passed = update(cell, gauss_[0], u, scratch.data());
-  const float endpoint = update(cell, gauss_[1], u, scratch.data());
+  float passed = 0.0f, endpoint = 0.0f;
+  if (observed_[i] == 0) {
+    // The initial histogram (no update ever touched it): the most likely coverage is bin 0's.
+    const auto bits = std::bit_cast<std::uint32_t>(u);
+    UniformOutlook& e = uniform_outlook_[(bits * 0x9E3779B1u) >> (32 - 14)];
+    static_assert(kUniformOutlooks == std::size_t{1} << 14, "the hash keeps 14 bits");
+    if (e.u_bits != bits) {
+      entropies_after(cell, u, passed, endpoint);
+      e = {bits, passed, endpoint};
+    }
+    // Its entropy is the initial one, init()'s fill value (only an update writes entropy_).
+    return {static_cast<double>(static_cast<float>(max_entropy_)), 0.0, e.passed, e.endpoint};
+  }
+  entropies_after(cell, u, passed, endpoint);
   return {entropy_[i], ml_coverage(c), passed, endpoint};
 }
 
@@ -253,9 +302,13 @@ double CoverageMap::mean_coverage(CellIndex c) const {
 double CoverageMap::ml_coverage(CellIndex c) const {
   if (!geometry_.contains(c)) return 0.0;
   const float* cell = probs_.data() + index(c) * static_cast<std::size_t>(bins_);
+  // The first largest bin; the running maximum in a register instead of a reload of cell[best].
   int best = 0;
+  float best_p = cell[0];
   for (int i = 1; i < bins_; ++i) {
-    if (cell[i] > cell[best]) best = i;
+    const float v = cell[i];
+    best = v > best_p ? i : best;
+    best_p = v > best_p ? v : best_p;
   }
   return static_cast<double>(best) / (bins_ - 1);
 }
@@ -267,6 +320,23 @@ std::uint8_t CoverageMap::observations(CellIndex c) const {
 std::span<const float> CoverageMap::histogram(CellIndex c) const {
   if (!geometry_.contains(c)) return {};
   return probs_.subspan(index(c) * static_cast<std::size_t>(bins_), static_cast<std::size_t>(bins_));
+}
+
+void CoverageMap::read_row(int y, int x0, int n, std::uint8_t* observations, float* entropy, float* mean) const {
+  if (n <= 0 || y < 0 || y >= geometry_.height || x0 < 0 || x0 + n > geometry_.width) return;
+  const std::size_t first = index({x0, y});
+  const std::uint8_t* obs = observed_.data() + first;
+  const float* h = entropy_.data() + first;
+  std::copy_n(obs, n, observations);
+  std::copy_n(h, n, entropy);
+  const auto bins = static_cast<std::size_t>(bins_);
+  const float* cell = probs_.data() + first * bins;
+  with_lanes(lanes_, [&](auto lanes) {
+    for (int k = 0; k < n; ++k, cell += bins) {
+      if (obs[k] != 0) mean[k] = expected_coverage<lanes>(cell, coverage_);
+    }
+    return 0;
+  });
 }
 
 std::size_t CoverageMap::cells_above_entropy(double threshold) const {

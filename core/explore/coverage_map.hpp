@@ -76,7 +76,25 @@ class CoverageMap {
     double entropy_passed = 0.0;    // entropy_after(c, 0, distance_m)
     double entropy_endpoint = 0.0;  // entropy_after(c, 1, distance_m)
   };
+  // A cell never observed holds the initial uniform histogram, so its outlook depends on the
+  // distance only (through the uniform weight u(d), a float): those are memoised by u's bits in
+  // a direct-mapped table carved at init (the bits of computing them; a miss computes). The
+  // viewpoints are planning-cell centres, so the distances to the cells repeat from viewpoint to
+  // viewpoint: on the 40 m benchmark map 97 % of the unobserved cells walked hit the table. The
+  // table is a memo, so outlook() stays const (single-threaded callers only).
   BeamOutlook outlook(CellIndex c, double distance_m) const;
+
+  // A hint that outlook(c, ...) follows soon, for a cell inside the grid: starts loading what it
+  // reads (a gain evaluation walks rays across rows, so nearly every histogram it reads is a
+  // cache miss). Changes nothing. Forced inline: GCC 12 at -O2 finds a function made of
+  // prefetches alone free of side effects and deletes the calls.
+  [[gnu::always_inline]] void prefetch(CellIndex c) const {
+    const std::size_t i = index(c);
+    const float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
+    __builtin_prefetch(observed_.data() + i);
+    __builtin_prefetch(cell);
+    __builtin_prefetch(cell + (bins_ - 1));
+  }
 
   // Queries outside the grid answer as for a cell never observed.
   double entropy(CellIndex c) const;        // nats, cached
@@ -89,6 +107,12 @@ class CoverageMap {
   double max_entropy() const { return max_entropy_; }
 
   std::size_t cells_above_entropy(double threshold) const;
+
+  // Bulk read for the planner's snapshot: for the cells x0 .. x0 + n - 1 of row y (inside the
+  // grid), the observation count, the cached entropy and, for observed cells only, the mean
+  // coverage (mean_coverage() as a float; the value for an unobserved cell is left unwritten).
+  // The same values as the per-cell queries, without a call and a bounds check per value.
+  void read_row(int y, int x0, int n, std::uint8_t* observations, float* entropy, float* mean) const;
 
   const GridGeometry& geometry() const { return geometry_; }
   int bins() const { return bins_; }
@@ -123,6 +147,17 @@ class CoverageMap {
   std::span<float> probs_{};
   std::span<float> entropy_{};          // cells
   std::span<std::uint8_t> observed_{};  // cells
+  // outlook() of an unobserved cell by the bits of u(d); u_bits = kNoEntry when empty.
+  struct UniformOutlook {
+    std::uint32_t u_bits;
+    float passed;
+    float endpoint;
+  };
+  static constexpr std::uint32_t kNoEntry = 0xFFFFFFFFu;  // a NaN: never the bits of a weight
+  static constexpr std::size_t kUniformOutlooks = std::size_t{1} << 14;  // 192 KiB
+  std::span<UniformOutlook> uniform_outlook_{};
+  // outlook()'s two entropies of a cell inside the grid at uniform weight u.
+  void entropies_after(const float* cell, float u, float& passed, float& endpoint) const;
   // Gaussian density of each bin for the two observations a laser makes (coverage 0 and 1), so
   // the per-cell update of integrate() needs no exp. Lanes past bins_ are 0 in all three.
   Bins gauss_[2]{};

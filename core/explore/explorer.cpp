@@ -32,6 +32,11 @@ Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreP
   const std::size_t plan_cells = static_cast<std::size_t>(plan_.width) * static_cast<std::size_t>(plan_.height);
   occupancy_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
   explored_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
+  const std::size_t block_rows = static_cast<std::size_t>(geometry.width) * static_cast<std::size_t>(f);
+  row_observations_ = arena.carve<std::uint8_t>(block_rows, "explore_snapshot");
+  row_entropy_ = arena.carve<float>(block_rows, "explore_snapshot");
+  row_mean_ = arena.carve<float>(block_rows, "explore_snapshot");
+  if (row_observations_.empty() || row_entropy_.empty() || row_mean_.empty()) return Status::kCapacityExceeded;
   simplified_ = arena.carve<int>(config::kMaxWaypoints + 1, "explore_path");
   decision_us_ = arena.carve<hal::TimeUs>(kMaxDecisionTimes, "explore_path");
   if (occupancy_cells_.empty() || explored_cells_.empty() || simplified_.empty() || decision_us_.empty()) {
@@ -172,24 +177,40 @@ void Explorer::snapshot_rows() {
   const GridGeometry& g = coverage_.geometry();
   const int f = params_.plan_block;
   const double max_entropy = coverage_.max_entropy();
+  const double threshold = params_.entropy_threshold;
+  const bool counting = params_.selection.strategy == Strategy::kScanCount;
+  const int count_n = params_.count_n;
+  const std::size_t gw = static_cast<std::size_t>(g.width);
   const int end = snapshot_row_ + params_.rows_per_step < plan_.height ? snapshot_row_ + params_.rows_per_step
                                                                         : plan_.height;
   for (int py = snapshot_row_; py < end; ++py) {
+    // The block row's coverage cells, read once (the values of observations(), entropy() and
+    // mean_coverage(), so the result is that of reading them cell by cell).
+    const int y0 = py * f;
+    const int rows = y0 + f <= g.height ? f : g.height - y0;
+    for (int r = 0; r < rows; ++r) {
+      const std::size_t o = static_cast<std::size_t>(r) * gw;
+      coverage_.read_row(y0 + r, 0, g.width, row_observations_.data() + o, row_entropy_.data() + o,
+                         row_mean_.data() + o);
+    }
     for (int px = 0; px < plan_.width; ++px) {
       double seen_max = -1.0, certain_max = -1.0;
-      for (int y = py * f; y < (py + 1) * f && y < g.height; ++y) {
+      for (int r = 0; r < rows; ++r) {
+        const std::size_t o = static_cast<std::size_t>(r) * gw;
         for (int x = px * f; x < (px + 1) * f && x < g.width; ++x) {
-          const CellIndex c{x, y};
-          if (coverage_.observations(c) == 0) {
+          const std::size_t k = o + static_cast<std::size_t>(x);
+          const std::uint8_t n = row_observations_[k];
+          if (n == 0) {
             snapshot_entropy_ += max_entropy;
             continue;
           }
-          const double p = coverage_.mean_coverage(c);
-          const double h = coverage_.entropy(c);
+          const double p = static_cast<double>(row_mean_[k]);
+          const double h = static_cast<double>(row_entropy_[k]);
           snapshot_entropy_ += h;
-          if (h < params_.entropy_threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
+          if (h < threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
           if (p > seen_max) seen_max = p;
-          if (certain(c) && p > certain_max) certain_max = p;
+          const bool is_certain = counting ? n >= count_n : h < threshold;  // certain() for an observed cell
+          if (is_certain && p > certain_max) certain_max = p;
         }
       }
       const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(plan_.width) + static_cast<std::size_t>(px);

@@ -165,6 +165,10 @@ class Explorer {
   CoverageMap coverage_;
   std::span<std::uint8_t> occupancy_cells_{};  // snapshot for the cost map
   std::span<std::uint8_t> explored_cells_{};   // snapshot for the frontiers
+  // plan_block rows of the coverage map, read in bulk by the snapshot (CoverageMap::read_row).
+  std::span<std::uint8_t> row_observations_{};
+  std::span<float> row_entropy_{};
+  std::span<float> row_mean_{};
   PlanGrid occupancy_grid_{};
   PlanGrid explored_grid_{};
   CostMap cost_map_;

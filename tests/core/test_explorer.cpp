@@ -3,6 +3,7 @@
 // follows from its rule (thesis 3.4).
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -80,5 +81,62 @@ TEST_CASE("the chosen path starts at the robot, stays in the corridor and ends a
   for (const core::Waypoint& w : path) {
     CHECK(w.y > 3.3);  // robot radius + margin from the walls at 3.0 and 5.0
     CHECK(w.y < 4.7);
+  }
+}
+
+TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edge blocks included", "[explore][explorer]") {
+  // Odd width and height: the last planning row and column hold one coverage cell per block.
+  for (const core::Strategy s : {core::Strategy::kInfoGainClosest, core::Strategy::kScanCount}) {
+    core::ExploreParams p = with(s);
+    p.count_n = 2;
+    std::vector<std::byte> buffer(std::size_t{8} << 20);
+    core::Arena arena{buffer};
+    auto e = std::make_unique<core::Explorer>();
+    const core::GridGeometry g{0.0, 0.0, 0.05, 101, 77};
+    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
+    core::CoverageMap& m = e->coverage_for_test();
+    unsigned state = 1;
+    const auto next = [&] { return (state = state * 1103515245u + 12345u) >> 16; };
+    for (int y = 0; y < g.height; ++y) {
+      for (int x = 0; x < g.width; ++x) {
+        const unsigned r = next() % 8;  // 0-2 unobserved, else 1..5 observations of 0, 1 or in between
+        if (r < 3) continue;
+        for (unsigned k = 0; k < r - 2; ++k) m.observe({x, y}, r == 7 ? 1.0 : r == 6 ? 0.4 : 0.0, 0.5 + 0.1 * k);
+      }
+    }
+    hal::LaserScan none;
+    e->integrate(none, {1.0, 1.0, 0.0}, {});
+    // One step at a time until the snapshot is done (the cost map phase follows it).
+    (void)e->step(0, {1.0, 1.0, 0.0}, false, false);
+    for (int i = 1; i < 100 && e->stats().total_entropy == 0.0; ++i) (void)e->step(i * 10'000, {1.0, 1.0, 0.0}, false, false);
+    REQUIRE(e->stats().total_entropy > 0.0);
+
+    const core::GridGeometry& pg = e->plan_geometry();
+    double entropy = 0.0;
+    std::size_t explored = 0, uncertain = 0;
+    for (int py = 0; py < pg.height; ++py) {
+      for (int px = 0; px < pg.width; ++px) {
+        double certain_max = -1.0;
+        for (int y = 2 * py; y < 2 * py + 2 && y < g.height; ++y) {
+          for (int x = 2 * px; x < 2 * px + 2 && x < g.width; ++x) {
+            const core::CellIndex c{x, y};
+            if (m.observations(c) == 0) {
+              entropy += m.max_entropy();
+              continue;
+            }
+            const double h = m.entropy(c);
+            entropy += h;
+            if (h < p.entropy_threshold) ++explored; else ++uncertain;
+            const bool certain = s == core::Strategy::kScanCount ? m.observations(c) >= p.count_n : h < p.entropy_threshold;
+            if (certain && m.mean_coverage(c) > certain_max) certain_max = m.mean_coverage(c);
+          }
+        }
+        const std::uint8_t want = certain_max < 0.0 ? core::kPlanUnknown : static_cast<std::uint8_t>(std::lround(certain_max * 200.0));
+        CHECK(e->explored_snapshot()[static_cast<std::size_t>(py * pg.width + px)] == want);
+      }
+    }
+    CHECK(e->stats().total_entropy == entropy);
+    CHECK(e->stats().explored_cells == explored);
+    CHECK(e->stats().uncertain_cells == uncertain);
   }
 }

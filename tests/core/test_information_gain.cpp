@@ -1,15 +1,18 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "core/explore/information_gain.hpp"
+#include "core/grid/ray_trace.hpp"
 #include "firmware/alloc/alloc_counter.hpp"
 
 namespace {
 struct Fixture {
-  std::vector<std::byte> buffer = std::vector<std::byte>(std::size_t{4} << 20);
+  std::vector<std::byte> buffer = std::vector<std::byte>(std::size_t{8} << 20);
   core::Arena arena{buffer};
   core::CoverageMap map;
   Fixture(const core::GridGeometry& g, const core::CoverageParams& p) {
@@ -145,4 +148,77 @@ TEST_CASE("the gain is finite and never negative, and 0 off the map", "[info_gai
   CHECK(core::expected_information_gain(f.map, NAN, 0.0, {}) == 0.0);
   CHECK(core::expected_information_gain(f.map, 0.0, 0.0, {0, 8.0}) == 0.0);
   CHECK(core::expected_information_gain(f.map, 0.0, 0.0, {72, 0.0}) == 0.0);
+}
+
+namespace {
+// The gain as eq. 3.16-3.18 define it, walking each ray cell by cell with outlook(): what
+// expected_information_gain computes in chunks with prefetching, operation for operation.
+double reference_gain(const core::CoverageMap& map, double x, double y, const core::GainParams& p) {
+  const core::GridGeometry& g = map.geometry();
+  double total = 0.0;
+  const double step = 2.0 * 3.14159265358979323846 / p.rays;
+  for (int r = 0; r < p.rays; ++r) {
+    const double a = step * r;
+    double survival = 1.0, passed = 0.0, expected = 0.0;
+    core::trace_ray(g, x, y, x + p.max_range * std::cos(a), y + p.max_range * std::sin(a),
+                    [&](core::CellIndex c, double) {
+                      const double dx = g.cell_center_x(c.x) - x;
+                      const double dy = g.cell_center_y(c.y) - y;
+                      const core::CoverageMap::BeamOutlook o = map.outlook(c, std::sqrt(dx * dx + dy * dy));
+                      expected += survival * o.ml_coverage * (passed + o.entropy - o.entropy_endpoint);
+                      passed += o.entropy - o.entropy_passed;
+                      survival *= 1.0 - o.ml_coverage;
+                      return survival >= 1e-4;
+                    });
+    total += std::max(0.0, expected + survival * passed);
+  }
+  return total;
+}
+}  // namespace
+
+TEST_CASE("the chunked, prefetching walk gives the cell-by-cell gain to the last bit", "[info_gain]") {
+  // 5 cm cells and 8 m rays: up to 226 cells a ray, several chunks of 64; observed free space,
+  // walls (rays that stop early), uncertain cells and unobserved space, as on a real frontier.
+  const core::GridGeometry g{-8.0, -8.0, 0.05, 320, 320};
+  Fixture f(g, core::CoverageParams{});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      const double d = std::hypot(g.cell_center_x(x), g.cell_center_y(y));
+      if (x == 250 && y > 40) {  // a wall
+        for (int i = 0; i < 3; ++i) f.map.observe({x, y}, 1.0, d);
+      } else if (x < 200 && uni(rng) < 0.9) {  // mostly observed free space, some of it once
+        const int times = uni(rng) < 0.2 ? 1 : 4;
+        for (int i = 0; i < times; ++i) f.map.observe({x, y}, 0.0, d);
+      } else if (uni(rng) < 0.05) {  // scattered uncertain cells in the unknown
+        f.map.observe({x, y}, uni(rng), d);
+      }
+    }
+  }
+  const core::GainParams p{36, 8.0};
+  for (const auto& [x, y] : {std::pair{0.0, 0.0}, std::pair{2.05, -1.35}, std::pair{-7.9, 7.9}, std::pair{4.6, 3.3}}) {
+    const double gain = core::expected_information_gain(f.map, x, y, p);
+    CHECK(gain > 0.0);
+    CHECK(gain == reference_gain(f.map, x, y, p));
+    // Again: the memoised outlooks of unobserved cells give the same bits as the first time.
+    CHECK(core::expected_information_gain(f.map, x, y, p) == gain);
+  }
+}
+
+TEST_CASE("an unobserved cell's outlook, memoised by distance, is entropy_after's", "[info_gain]") {
+  const core::GridGeometry g{0.0, 0.0, 0.05, 64, 64};
+  Fixture f(g, core::CoverageParams{});
+  f.map.observe({3, 3}, 0.0, 1.0);  // one observed cell among unobserved ones
+  for (int pass = 0; pass < 2; ++pass) {  // the second pass hits the memo
+    for (const double d : {0.0, 0.025, 0.7071, 1.0, 3.3, 7.99, 8.0, 25.0}) {
+      for (const core::CellIndex c : {core::CellIndex{0, 0}, core::CellIndex{63, 63}, core::CellIndex{3, 3}, core::CellIndex{10, 3}}) {
+        const core::CoverageMap::BeamOutlook o = f.map.outlook(c, d);
+        CHECK(o.entropy == f.map.entropy(c));
+        CHECK(o.ml_coverage == f.map.ml_coverage(c));
+        CHECK(o.entropy_passed == f.map.entropy_after(c, 0.0, d));
+        CHECK(o.entropy_endpoint == f.map.entropy_after(c, 1.0, d));
+      }
+    }
+  }
 }
