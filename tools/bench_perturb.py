@@ -10,7 +10,10 @@ runs (pinned to one core with taskset when available) and tools/eval/kummerle_ev
 trajectory.txt, and the noisy odometry alone, against those relations. Prints a Markdown table.
 
   tools/bench_perturb.py --build build [--datasets aces,fhw,fr079,killian] [--seeds 3]
-                         [--particles 30] [--killian-particles 30,80]
+                         [--particles 30] [--killian-particles 30,80] [--alpha A1,A2,A3,A4]
+
+--alpha is passed to perturb_log (its default 0.05,0.005,0.01,0.005 is about twice as harsh per
+scan step as Intel's real odometry; 0.0125,0.002,0.005,0.002 matches it: docs/benchmarks/slam.md).
 """
 import argparse
 import json
@@ -48,6 +51,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--particles", default="30")
     ap.add_argument("--killian-particles", default="30,80")
+    ap.add_argument("--alpha", help="odometry noise of perturb_log (default: perturb_log's)")
     args = ap.parse_args()
     onboard = os.path.join(args.build, "firmware/onboard")
     perturb = os.path.join(args.build, "tools/eval/perturb_log")
@@ -69,7 +73,7 @@ def main():
             rel = os.path.join(tmp, f"{name}-{seed}.relations")
             odo = os.path.join(tmp, f"{name}-{seed}-odometry.txt")
             run([perturb, "--in", os.path.join(DATA, LOGS[name]), "--out", noisy, "--relations", rel, "--seed",
-                 str(seed), "--noisy", odo])
+                 str(seed), "--noisy", odo] + (["--alpha", args.alpha] if args.alpha else []))
             baseline = score(args.build, odo, rel)
             scans = sum(1 for _ in open(odo))
             for n in [int(x) for x in counts.split(",")]:
