@@ -117,7 +117,9 @@ void write_replay(JsonWriter& j, const ReplayFacts& r) {
       .value("malformed_lines", p.malformed)
       .value("too_long_lines", p.too_long)
       .value("too_many_beams", p.too_many_beams)
-      .value("out_of_order_stamps", r.out_of_order);
+      .value("out_of_order_stamps", r.out_of_order)
+      .value("skipped_time_gaps", r.skipped_gaps)
+      .value("skipped_time_s", r.skipped_s);
   j.begin_array("first_malformed");
   for (std::size_t i = 0; i < p.faults_kept && i < p.first_faults.size(); ++i) {
     j.begin_object()

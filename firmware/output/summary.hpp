@@ -34,6 +34,8 @@ struct ReplayFacts {
   std::string log;
   replay::ParserStats parser{};
   std::uint64_t out_of_order = 0;
+  std::uint64_t skipped_gaps = 0;  // stretches of log time without records that were jumped over
+  double skipped_s = 0.0;
 };
 
 // A transition of the controller's stop causes from none to some (--hal linux).

@@ -38,6 +38,12 @@ std::string ReplaySession::init(const Options& o, core::Arena& arena) {
 }
 
 void ReplaySession::cycle() {
+  const std::optional<hal::TimeUs> next = hal_.next_stamp();
+  if (next && *next - now_ > kMaxIdleLogTime) {
+    ++skipped_gaps_;
+    skipped_time_ += *next - kBasePeriodUs - now_;
+    now_ = *next - kBasePeriodUs;
+  }
   now_ += kBasePeriodUs;
   tasks_.run_cycle(now_, wall_);
 }

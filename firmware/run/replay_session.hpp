@@ -2,6 +2,11 @@
 // A recorded CARMEN log played through the same controller and task table as the robot: log time
 // is the loop's time, advanced one base tick per cycle. There are no actuators: drive commands go
 // to a sink, and the e-stop input reads "released" (a log cannot be stopped).
+//
+// A stretch of more than kMaxIdleLogTime without any record is jumped over (counted in
+// skipped_gaps()): one cycle per 10 ms of it would take hours for a logger pause, and forever for
+// a corrupt stamp (MIT Killian's corrected log jumps from -0.4 s to 4.29e9 s).
+#include <cstdint>
 #include <string>
 
 #include "core/controller/mapping_controller.hpp"
@@ -19,6 +24,9 @@ class ReplaySession {
   bool finished() const { return hal_.done(); }
   hal::TimeUs now() const { return now_; }
   hal::TimeUs elapsed() const { return now_ - start_; }
+  std::uint64_t skipped_gaps() const { return skipped_gaps_; }
+  hal::TimeUs skipped_time() const { return skipped_time_; }
+  static constexpr hal::TimeUs kMaxIdleLogTime = 60'000'000;
 
   core::MappingController& controller() { return controller_; }
   core::TaskTable& tasks() { return tasks_; }
@@ -52,6 +60,8 @@ class ReplaySession {
   drivers::LinuxMonotonicClock wall_;
   hal::TimeUs now_ = 0;
   hal::TimeUs start_ = 0;
+  std::uint64_t skipped_gaps_ = 0;
+  hal::TimeUs skipped_time_ = 0;
 };
 
 }  // namespace firmware

@@ -159,7 +159,8 @@ RunOutcome run_replay(const Options& o, std::FILE* progress) {
   const LoopResult r = run_loop(loop, end, o.realtime, progress);
 
   RunFacts facts{&o, o.log, hal::to_seconds(session.elapsed()), r.wall_s, r.allocations, r.end_reason,
-                 std::nullopt, ReplayFacts{o.log, session.hal().parser_stats(), session.hal().out_of_order()}, std::nullopt};
+                 std::nullopt, ReplayFacts{o.log, session.hal().parser_stats(), session.hal().out_of_order(),
+                                         session.skipped_gaps(), hal::to_seconds(session.skipped_time())}, std::nullopt};
   if (facts.replay->parser.records() == 0) return {2, "log '" + o.log + "' holds no usable record"};
   if (std::string err = write_outputs(o.out, facts, session.tasks(), session.controller(), arena); !err.empty()) {
     return {1, err};

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "tests/support/run_binary.hpp"
 
@@ -69,4 +72,45 @@ TEST_CASE("replayed SLAM: same log, seed and configuration give a bit-identical 
   CHECK(json_number(s, "allocations_after_init") == 0);
   CHECK(json_number(s, "malformed_lines") == 0);
   CHECK(json_number(s, "refused_updates") == 0);
+}
+
+TEST_CASE("replay jumps over a stamp far in the future instead of cycling through it", "[e2e][replay]") {
+  // MIT Killian's corrected log jumps from -0.4 s to 4.29e9 s; cycling 10 ms at a time through
+  // that would never end. 60 Intel scans, the last 30 shifted 4.29e9 s ahead.
+  const std::string dir = test_support::temp_dir("replay-gap");
+  const std::string log = dir + "/gap.clf";
+  {
+    std::ifstream in(std::string(ONBOARD_SHARED_DATA) + "/intel/intel-raw-odometry.clf");
+    REQUIRE(in.good());
+    std::ofstream out(log);
+    std::string line;
+    int scans = 0;
+    while (scans < 60 && std::getline(in, line)) {
+      if (line.rfind("FLASER", 0) != 0) continue;
+      if (++scans > 30) {
+        // FLASER ... ipc_timestamp ipc_hostname logger_timestamp: shift both stamps.
+        std::istringstream fields(line);
+        std::vector<std::string> f;
+        for (std::string w; fields >> w;) f.push_back(w);
+        REQUIRE(f.size() > 3);
+        for (std::size_t k : {f.size() - 3, f.size() - 1}) f[k] = std::to_string(std::stod(f[k]) + 4.29e9);
+        line.clear();
+        for (const std::string& w : f) line += w + " ";
+      }
+      out << line << '\n';
+    }
+  }
+  const auto r = run_onboard("--hal replay --log " + log + " --mode slam --particles 4 --no-progress --out " + dir + "/o");
+  REQUIRE(r.status == 0);
+  const std::string s = read_file(dir + "/o/summary.json");
+  INFO(s);
+  CHECK(json_number(s, "skipped_time_gaps") == 1);
+  CHECK(json_number(s, "skipped_time_s") > 4.28e9);
+  CHECK(json_number(s, "malformed_lines") == 0);
+  CHECK(s.find("\"end_reason\": \"log_end\"") != std::string::npos);
+  // The scans after the jump were processed too: the trajectory reaches past it.
+  const std::string t = read_file(dir + "/o/trajectory.txt");
+  const std::size_t last = t.rfind('\n', t.size() - 2);
+  REQUIRE(last != std::string::npos);
+  CHECK(std::stod(t.substr(last + 1)) > 4.29e9);
 }
