@@ -35,6 +35,15 @@ struct MatcherFixture {
     spec.dropout_probability = 0.0;
     REQUIRE(laser.init(room.view(), spec, 7, {}));
   }
+  // The map from scans at three poses; returns the time of the next scan.
+  hal::TimeUs build_map() {
+    hal::TimeUs t = 0;
+    for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
+      map.integrate(scan_at(p, t), p, {});
+      t += 200'000;
+    }
+    return t;
+  }
   hal::LaserScan scan_at(const core::Pose2& p, hal::TimeUs t) {
     laser.tick(t, p);
     hal::LaserScan s;
@@ -46,12 +55,7 @@ struct MatcherFixture {
 
 TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]") {
   MatcherFixture f;
-  // Build the map from a few poses.
-  hal::TimeUs t = 0;
-  for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
-    f.map.integrate(f.scan_at(p, t), p, {});
-    t += 200'000;
-  }
+  hal::TimeUs t = f.build_map();
   core::ScanMatcher matcher;
   const core::Pose2 truth{6.0, 4.5, 0.3};
   const hal::LaserScan scan = f.scan_at(truth, t);
@@ -75,11 +79,7 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
 
 TEST_CASE("scan matcher: the sharp-kernel refinement lands closer to the truth than the wide climb", "[matcher]") {
   MatcherFixture f;
-  hal::TimeUs t = 0;
-  for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
-    f.map.integrate(f.scan_at(p, t), p, {});
-    t += 200'000;
-  }
+  hal::TimeUs t = f.build_map();
   core::ScanMatcherParams wide_only;
   wide_only.refine_sigma = 0.0;
   core::ScanMatcher wide(wide_only);
@@ -164,11 +164,7 @@ core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserS
 
 TEST_CASE("scan matcher evaluation agrees with the plain reference; the window cache changes nothing", "[matcher]") {
   MatcherFixture f;
-  hal::TimeUs t = 0;
-  for (const core::Pose2& p : {core::Pose2{3.0, 4.0, 0.0}, core::Pose2{5.0, 3.0, 1.0}, core::Pose2{8.0, 5.0, -2.0}}) {
-    f.map.integrate(f.scan_at(p, t), p, {});
-    t += 200'000;
-  }
+  hal::TimeUs t = f.build_map();
   core::ScanMatcher matcher;
   REQUIRE(matcher.init(f.arena) == core::Status::kOk);
   const core::Pose2 truth{6.0, 4.5, 0.3};

@@ -50,7 +50,7 @@ struct Rig {
   // The same, while a fault is active: reads before the scan arrives still report the fault.
   ReadStatus deliver_through_fault(hal::TimeUs now) {
     source.push(scan);
-    return serial_test::next_scan(emu, laser, now, out);
+    return next_result(emu, laser, now, out, 400, /*until_ok=*/true);
   }
 };
 

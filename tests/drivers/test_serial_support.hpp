@@ -76,32 +76,20 @@ bool wait_streaming(Emulator& emu, drivers::SerialLaser& laser, hal::TimeUs now,
                     [&](hal::ReadStatus) { return laser.state() == drivers::SerialLaserState::kStreaming; });
 }
 
+// Steps until a read returns something other than kNoData (or, with `until_ok`, until it returns
+// kOk) and returns the last result. `until_ok` is for the reads after a fault: the driver keeps
+// answering kError on every read that brings no fresh scan (the fault stays active until a good
+// scan clears it), so how many kError reads come first depends on how the kernel splits the frame
+// across reads.
 template <typename Emulator>
 hal::ReadStatus next_result(Emulator& emu, drivers::SerialLaser& laser, hal::TimeUs now, hal::LaserScan& out,
-                            int max_steps = 400) {
+                            int max_steps = 400, bool until_ok = false) {
   hal::ReadStatus last = hal::ReadStatus::kNoData;
   step_until(
       emu, laser, now, out,
       [&](hal::ReadStatus st) {
         last = st;
-        return st != hal::ReadStatus::kNoData;
-      },
-      max_steps);
-  return last;
-}
-
-// Steps until a scan comes out. After a fault the driver keeps answering kError on every read
-// that brings no fresh scan (the fault is still active until a good scan clears it), so how many
-// kError reads come first depends on how the kernel splits the frame across reads.
-template <typename Emulator>
-hal::ReadStatus next_scan(Emulator& emu, drivers::SerialLaser& laser, hal::TimeUs now, hal::LaserScan& out,
-                          int max_steps = 400) {
-  hal::ReadStatus last = hal::ReadStatus::kNoData;
-  step_until(
-      emu, laser, now, out,
-      [&](hal::ReadStatus st) {
-        last = st;
-        return st == hal::ReadStatus::kOk;
+        return until_ok ? st == hal::ReadStatus::kOk : st != hal::ReadStatus::kNoData;
       },
       max_steps);
   return last;
