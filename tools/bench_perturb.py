@@ -32,6 +32,8 @@ LOGS = {
     "fr079": "fr079/freiburg-079-corrected.log.gz",
     "killian": "mit-killian/infinite-corridor-corrected.log.gz",
 }
+# Logs whose stamps are corrupt upstream get synthetic ones (perturb_log --retime, seconds per scan).
+RETIME = {"killian": "0.2"}
 
 
 def run(cmd):
@@ -73,7 +75,8 @@ def main():
             rel = os.path.join(tmp, f"{name}-{seed}.relations")
             odo = os.path.join(tmp, f"{name}-{seed}-odometry.txt")
             run([perturb, "--in", os.path.join(DATA, LOGS[name]), "--out", noisy, "--relations", rel, "--seed",
-                 str(seed), "--noisy", odo] + (["--alpha", args.alpha] if args.alpha else []))
+                 str(seed), "--noisy", odo] + (["--alpha", args.alpha] if args.alpha else [])
+                + (["--retime", RETIME[name]] if name in RETIME else []))
             baseline = score(args.build, odo, rel)
             scans = sum(1 for _ in open(odo))
             for n in [int(x) for x in counts.split(",")]:

@@ -202,6 +202,37 @@ TEST_CASE("Perturbation is deterministic given the seed", "[eval]") {
   std::filesystem::remove(in);
 }
 
+TEST_CASE("Perturbation with --retime stamps scan i at i * period, in the log and the relations", "[eval]") {
+  const auto in = write_small_log();
+  const auto out = temp_path("retime.log");
+  eval::PerturbOptions o;
+  o.retime_period = 0.25;
+  eval::PerturbResult r;
+  std::string error;
+  REQUIRE(eval::perturb_log(in, out, o, r, error));
+  REQUIRE(r.scans == 40);
+  for (std::size_t i = 0; i < r.scans; ++i) {
+    CHECK(r.reference[i].t == 0.25 * static_cast<double>(i));
+    CHECK(r.noisy[i].t == r.reference[i].t);
+  }
+  for (const eval::Relation& rel : r.relations) {
+    CHECK(rel.t1 * 4.0 == std::floor(rel.t1 * 4.0));  // on the new grid of stamps
+    CHECK(rel.t2 > rel.t1);
+  }
+  replay::LogSource src;
+  REQUIRE(src.open(out.c_str()));
+  replay::Record rec;
+  std::size_t k = 0;
+  while (src.next(rec) == replay::SourceStatus::kRecord) {
+    CHECK(rec.ipc_timestamp == 0.25 * static_cast<double>(k));
+    CHECK(rec.logger_timestamp == rec.ipc_timestamp);
+    ++k;
+  }
+  CHECK(k == 40);
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+
 TEST_CASE("Relations plan: all near pairs plus seeded far pairs", "[eval]") {
   std::vector<eval::StampedPose> ref;
   for (int i = 0; i < 50; ++i) ref.push_back({static_cast<double>(i), {0.1 * i, 0.0, 0.0}});

@@ -69,10 +69,13 @@ bool perturb_log(const std::string& in_path, const std::string& out_path,
   core::Pose2 noisy{};
   replay::SourceStatus st;
   while ((st = source->next(*record)) == replay::SourceStatus::kRecord) {
-    const replay::Record& r = *record;
+    replay::Record& r = *record;
     if (!replay::is_scan(r.kind)) {
       ++result.odom_lines_dropped;
       continue;
+    }
+    if (options.retime_period > 0.0) {
+      r.ipc_timestamp = r.logger_timestamp = static_cast<double>(result.scans) * options.retime_period;
     }
     const core::Pose2 ref{r.odom.x, r.odom.y, r.odom.theta};
     noisy = result.scans == 0

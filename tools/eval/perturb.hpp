@@ -33,6 +33,10 @@ struct PerturbOptions {
   OdometryNoise noise{};
   std::uint64_t seed = 1;
   RelationPlan relations{};
+  // > 0: scan i of the new log (and its relations) gets both stamps i * retime_period seconds,
+  // for logs whose stamps are corrupt (MIT Killian's corrected log: -0.45 s, then 4.29e9 s for
+  // almost every scan, so no relation could be matched by time).
+  double retime_period = 0.0;
 };
 
 struct PerturbResult {

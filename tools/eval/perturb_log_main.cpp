@@ -1,7 +1,7 @@
 // perturb_log: real scans with synthetic, seeded odometry noise, plus relations to score a run.
 //   perturb_log --in LOG --out LOG --relations FILE [--seed N] [--alpha A1,A2,A3,A4]
 //               [--scale S] [--drift RAD_PER_M] [--near N] [--far M]
-//               [--reference FILE] [--noisy FILE]
+//               [--reference FILE] [--noisy FILE] [--retime S]
 // See perturb.hpp and docs/replay.md for the model.
 #include <cstdio>
 
@@ -13,7 +13,7 @@ namespace {
 const char* const kUsage =
     "usage: perturb_log --in LOG --out LOG --relations FILE [--seed N] [--alpha A1,A2,A3,A4]\n"
     "                   [--scale S] [--drift RAD_PER_M] [--near N] [--far M]\n"
-    "                   [--reference FILE] [--noisy FILE]\n"
+    "                   [--reference FILE] [--noisy FILE] [--retime S]\n"
     "  --in         corrected CARMEN log (its scan poses are the reference trajectory)\n"
     "  --out        new log with noisy odometry in every scan (.gz to compress)\n"
     "  --relations  relations between reference scan pairs, for kummerle_eval\n"
@@ -23,7 +23,8 @@ const char* const kUsage =
     "  --near       relate every scan pair up to N scans apart (default 5)\n"
     "  --far        plus M random pairs further apart (default 1000)\n"
     "  --reference  also write the reference trajectory (`t x y theta`)\n"
-    "  --noisy      also write the noisy odometry trajectory (the odometry-only baseline)\n";
+    "  --noisy      also write the noisy odometry trajectory (the odometry-only baseline)\n"
+    "  --retime     give scan i the stamps i * S seconds (for logs with corrupt stamps)\n";
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "perturb_log: %s\n", msg.c_str());
@@ -48,7 +49,7 @@ bool parse_alphas(const std::string& text, eval::OdometryNoise& n) {
 int main(int argc, char** argv) {
   eval::CliArgs args(argc, argv,
                      {"--in", "--out", "--relations", "--seed", "--alpha", "--scale", "--drift",
-                      "--near", "--far", "--reference", "--noisy"},
+                      "--near", "--far", "--reference", "--noisy", "--retime"},
                      {});
   if (args.help()) {
     std::fputs(kUsage, stdout);
@@ -60,10 +61,12 @@ int main(int argc, char** argv) {
   o.noise.rot_drift = args.number("--drift", o.noise.rot_drift);
   o.relations.near_steps = args.count("--near", o.relations.near_steps);
   o.relations.far_pairs = args.count("--far", o.relations.far_pairs);
+  o.retime_period = args.number("--retime", o.retime_period);
   if (!args.error().empty()) return fail(args.error() + "\n" + kUsage);
   if (args.has("--alpha") && !parse_alphas(args.get("--alpha"), o.noise)) {
     return fail("--alpha needs four non-negative numbers separated by commas");
   }
+  if (!(o.retime_period >= 0.0) || !(o.retime_period < 1e6)) return fail("--retime must be in [0, 1e6) seconds");
   if (!args.has("--in") || !args.has("--out") || !args.has("--relations")) {
     return fail(std::string("--in, --out and --relations are required\n") + kUsage);
   }
