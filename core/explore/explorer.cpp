@@ -164,9 +164,11 @@ void Explorer::run_phase(const Pose2& pose) {
   }
 }
 
-bool Explorer::certain(CellIndex c) const {
-  if (params_.selection.strategy == Strategy::kScanCount) return coverage_.observations(c) >= params_.count_n;
-  return coverage_.observations(c) > 0 && coverage_.entropy(c) < params_.entropy_threshold;
+bool Explorer::certain(CellIndex c) const { return certain(coverage_.observations(c), coverage_.entropy(c)); }
+
+bool Explorer::certain(int observations, double entropy) const {
+  if (params_.selection.strategy == Strategy::kScanCount) return observations >= params_.count_n;
+  return observations > 0 && entropy < params_.entropy_threshold;
 }
 
 // A planning cell summarises its block of coverage cells conservatively: occupancy is the
@@ -178,8 +180,6 @@ void Explorer::snapshot_rows() {
   const int f = params_.plan_block;
   const double max_entropy = coverage_.max_entropy();
   const double threshold = params_.entropy_threshold;
-  const bool counting = params_.selection.strategy == Strategy::kScanCount;
-  const int count_n = params_.count_n;
   const std::size_t gw = static_cast<std::size_t>(g.width);
   const int end = snapshot_row_ + params_.rows_per_step < plan_.height ? snapshot_row_ + params_.rows_per_step
                                                                         : plan_.height;
@@ -209,8 +209,7 @@ void Explorer::snapshot_rows() {
           snapshot_entropy_ += h;
           if (h < threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
           if (p > seen_max) seen_max = p;
-          const bool is_certain = counting ? n >= count_n : h < threshold;  // certain() for an observed cell
-          if (is_certain && p > certain_max) certain_max = p;
+          if (certain(n, h) && p > certain_max) certain_max = p;
         }
       }
       const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(plan_.width) + static_cast<std::size_t>(px);

@@ -146,6 +146,7 @@ class Explorer {
   void run_phase(const Pose2& pose);
   void snapshot_rows();
   bool certain(CellIndex c) const;
+  bool certain(int observations, double entropy) const;  // the same, from the cell's values
   bool block_explored(int px, int py) const;
   void collect_candidates(const Pose2& pose);
   bool add_candidate(int cell, const Pose2& pose);

@@ -32,6 +32,9 @@ struct Frame {
   double px, py, c, s;
 };
 
+// A pose this far from the grid origin sees nothing (see kFarCells).
+bool is_far(const Frame& f) { return !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells); }
+
 Frame frame_of(const GridGeometry& g, const Pose2& pose) {
   const double inv_res = 1.0 / g.resolution;
   return {(pose.x - g.origin_x) * inv_res, (pose.y - g.origin_y) * inv_res, std::cos(pose.theta), std::sin(pose.theta)};
@@ -157,30 +160,11 @@ struct BeamScorer {
 }  // namespace
 
 MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
-  MatchResult out;
-  const GridGeometry& g = map.geometry();
-  const Frame f = frame_of(g, pose);
-  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / p_.sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
-  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
-  const int k = p_.kernel;
-  Reader reader{map.patches()};
-  for (std::size_t i = 0; i < count_; i += stride) {
-    const Beam& b = beams_[i];
-    ++out.used;
-    ++out.direct;
-    if (far) {
-      out.log_likelihood += p_.null_likelihood;
-      continue;
-    }
-    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
-    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
-    const int hx = floor_int(gx), hy = floor_int(gy);
-    const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
-    const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
-    const double best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
-    scorer.add(out, best);
-  }
-  return out;
+  return score(map, pose, stride, /*use_cache=*/false, p_.sigma);
+}
+
+MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
+  return score(map, pose, stride, /*use_cache=*/!windows_.empty(), p_.sigma);
 }
 
 void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
@@ -188,7 +172,7 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   ++anchors_;
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
-  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
+  const bool far = is_far(f);
   const int r = p_.kernel + p_.cache_margin;  // block half-size
   constexpr int kMaxSide = 2 * 8 + 3;         // flags of the block plus one cell around it
   const int side = 2 * r + 3;
@@ -246,13 +230,13 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   }
 }
 
-MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
-  if (windows_.empty()) return evaluate(map, pose, stride);
+MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache,
+                               double sigma) const {
   MatchResult out;
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
-  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / p_.sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
-  const bool far = !(std::abs(f.px) < kFarCells && std::abs(f.py) < kFarCells);
+  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
+  const bool far = is_far(f);
   const int k = p_.kernel;
   const int m = p_.cache_margin;
   Reader reader{map.patches()};
@@ -267,18 +251,18 @@ MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, 
     const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
     const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
     const int hx = floor_int(gx), hy = floor_int(gy);
-    const Window& w = windows_[i];
-    const int ddx = hx - w.x, ddy = hy - w.y;
+    const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
+    const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
     double best = kNoMatch;
-    if (w.count != kUncached && std::abs(ddx) <= m && std::abs(ddy) <= m) {
+    const Window* w = use_cache ? &windows_[i] : nullptr;
+    if (w != nullptr && w->count != kUncached && std::abs(hx - w->x) <= m && std::abs(hy - w->y) <= m) {
       // Branch-free over the block's few full cells: whether a cell is in this pose's window and
       // free behind varies from beam to beam and pose to pose, so branches would mispredict.
-      const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
-      const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
+      const int ddx = hx - w->x, ddy = hy - w->y;
       const unsigned bit = 1u << ((oy + 1) * 3 + ox + 1);
       const unsigned span = static_cast<unsigned>(2 * k);
-      const Candidate* c = candidates_.data() + w.first;
-      for (std::uint16_t j = 0; j < w.count; ++j) {
+      const Candidate* c = candidates_.data() + w->first;
+      for (std::uint16_t j = 0; j < w->count; ++j) {
         const unsigned ok = static_cast<unsigned>((c[j].free_behind & bit) != 0) &
                             static_cast<unsigned>(static_cast<unsigned>(c[j].dx - ddx + k) <= span) &
                             static_cast<unsigned>(static_cast<unsigned>(c[j].dy - ddy + k) <= span);
@@ -287,8 +271,6 @@ MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, 
       }
     } else {
       ++out.direct;
-      const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
-      const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
       best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
     }
     scorer.add(out, best);
@@ -297,12 +279,12 @@ MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, 
 }
 
 Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements,
-                         std::size_t stride, MatchResult& result, std::uint32_t& evaluations) {
+                         double sigma, MatchResult& result, std::uint32_t& evaluations) {
   Pose2 current = start;
-  MatchResult current_result = evaluate_cached(map, current, stride);
+  MatchResult current_result = score(map, current, 1, !windows_.empty(), sigma);
   if (4 * current_result.direct > current_result.used) {
     anchor(map, current);
-    current_result = evaluate_cached(map, current, stride);
+    current_result = score(map, current, 1, !windows_.empty(), sigma);
   }
   ++evaluations;
   int refinement = 0;
@@ -335,7 +317,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
       if (last_move >= 0 && j == (last_move ^ 1)) continue;
       const Pose2& mv = moves[j];
       const Pose2 candidate{current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
-      const MatchResult r = evaluate_cached(map, candidate, stride);
+      const MatchResult r = score(map, candidate, 1, !windows_.empty(), sigma);
       ++evaluations;
       if (r.score > best_local_result.score) {
         best_local_result = r;
@@ -375,13 +357,10 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
   }
   // The cache is anchored where the climb starts (re-anchored as it walks).
   anchor(map, current);
-  current = climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, 1, best, evaluations);
+  current = climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, p_.sigma, best, evaluations);
   if (p_.refine_sigma > 0.0) {
-    const double wide = p_.sigma;
-    p_.sigma = p_.refine_sigma;
-    current = climb(map, current, p_.refine_linear_step, p_.refine_angular_step, p_.refine_refinements, 1, best,
-                    evaluations);
-    p_.sigma = wide;
+    current = climb(map, current, p_.refine_linear_step, p_.refine_angular_step, p_.refine_refinements,
+                    p_.refine_sigma, best, evaluations);
   }
   return current;
 }

@@ -110,8 +110,12 @@ class ScanMatcher {
   std::uint64_t anchors() const { return anchors_; }
 
  private:
-  Pose2 climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements,
-              std::size_t stride, MatchResult& result, std::uint32_t& evaluations);
+  // Hill climbing on every beam, scored with the kernel exp(-d^2 / sigma), from the window cache.
+  Pose2 climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements, double sigma,
+              MatchResult& result, std::uint32_t& evaluations);
+  // The one evaluation loop behind evaluate() and evaluate_cached(): with use_cache, beams whose
+  // window is cached are scored from it, the others read the map (same arithmetic either way).
+  MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma) const;
 
   struct Beam {
     double hit_x, hit_y;    // endpoint in the robot frame, in cells

@@ -210,33 +210,27 @@ TEST_CASE("slam map integration writes exactly the cells of the generic beam tra
   REQUIRE(reference.init(f.arena, f.pool, f.map.geometry()) == core::Status::kOk);
   // The reflection-model update written out plainly: one table lookup per cell.
   std::size_t reference_refused = 0;
+  // One more visit of cell c (halving both counts at saturation); null when refused.
+  const auto visit = [&](core::CellIndex c) -> core::SlamCell* {
+    core::SlamCell* s = reference.patches().mutable_cell(c);
+    if (s == nullptr) {
+      ++reference_refused;
+      return nullptr;
+    }
+    if (s->visits == 255) {
+      s->visits = 127;
+      s->hits = static_cast<std::uint8_t>(s->hits / 2);
+    }
+    ++s->visits;
+    return s;
+  };
   const auto integrate_reference = [&](const hal::LaserScan& scan, const core::Pose2& pose) {
     const core::GridGeometry& g = reference.geometry();
     core::for_each_beam_cell(
-        scan, pose, g, {},
-        [&](core::CellIndex c) {
-          core::SlamCell* s = reference.patches().mutable_cell(c);
-          if (s == nullptr) {
-            ++reference_refused;
-            return;
-          }
-          if (s->visits == 255) {
-            s->visits = 127;
-            s->hits = static_cast<std::uint8_t>(s->hits / 2);
-          }
-          ++s->visits;
-        },
+        scan, pose, g, {}, [&](core::CellIndex c) { (void)visit(c); },
         [&](core::CellIndex c, double x, double y) {
-          core::SlamCell* s = reference.patches().mutable_cell(c);
-          if (s == nullptr) {
-            ++reference_refused;
-            return;
-          }
-          if (s->visits == 255) {
-            s->visits = 127;
-            s->hits = static_cast<std::uint8_t>(s->hits / 2);
-          }
-          ++s->visits;
+          core::SlamCell* s = visit(c);
+          if (s == nullptr) return;
           ++s->hits;
           const double ox = std::clamp((x - g.cell_center_x(c.x)) * 256.0 / g.resolution, -127.0, 127.0);
           const double oy = std::clamp((y - g.cell_center_y(c.y)) * 256.0 / g.resolution, -127.0, 127.0);
