@@ -80,6 +80,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
   const double turned = std::abs(normalize_angle(odometry.theta - last_odometry_.theta));
   if (u.trans < params_.linear_update && turned < params_.angular_update) {
     ++stats_.skipped;
+    log_gated(odometry, stamp);
     return UpdateResult::kSkipped;
   }
   // The same motion expressed in each particle's frame: odometry frame deltas are applied
@@ -119,6 +120,29 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
   return UpdateResult::kUpdated;
 }
 
+void Rbpf::log_gated(const Pose2& odometry, hal::TimeUs stamp) {
+  const std::size_t n = params_.particles;
+  // Never at the expense of the next update, which needs n nodes of its own.
+  if (trajectories_.capacity() - trajectories_.in_use() < 2 * n) {
+    ++stats_.unlogged_scans;
+    return;
+  }
+  const Pose2 moved = relative(last_odometry_, odometry);
+  for (std::size_t i = 0; i < n; ++i) {
+    Particle& p = current_[i];
+    NodeHandle leaf = kNoNode;
+    if (twin_[i] < i) {
+      // Same pose and leaf as its twin, whose node was just added: share it.
+      leaf = current_[twin_[i]].leaf;
+      trajectories_.retain(leaf);
+    } else {
+      leaf = trajectories_.add(p.leaf, compose(p.pose, moved), stamp);
+    }
+    trajectories_.release(p.leaf);
+    p.leaf = leaf;
+  }
+}
+
 void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   MatchResult match;
@@ -134,7 +158,9 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) 
   if (out.failed) return;
   // Eqs. 6.15-6.21: tau(x_j) = p(z | m, x_j) p(x_j | x_{t-1}, u) on a grid around the mode. The
   // samples lie within a cell or so of the mode: scored from the window cache anchored there.
-  matcher_.anchor(p.map, mode);
+  // (The optimiser leaves the cache anchored near the mode; anchoring again pays only when many
+  // beams at the mode fall outside it.)
+  if (4 * match.direct > match.used) matcher_.anchor(p.map, mode);
   const int nx = static_cast<int>(std::lround(params_.sample_range_xy / params_.sample_step_xy));
   const int nt = static_cast<int>(std::lround(params_.sample_range_theta / params_.sample_step_theta));
   double log_tau[config::kMaxProposalSamples];
@@ -146,7 +172,7 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) 
       for (int ix = -nx; ix <= nx; ++ix) {
         const Eigen::Vector3d d(ix * params_.sample_step_xy, iy * params_.sample_step_xy, it * params_.sample_step_theta);
         const Pose2 x{mode.x + d.x(), mode.y + d.y(), normalize_angle(mode.theta + d.z())};
-        const double l = matcher_.evaluate_cached(p.map, x).log_likelihood + motion_.log_density(p.pose, x, u);
+        const double l = matcher_.evaluate_cached(p.map, x, 1, MatchTerms::kLikelihood).log_likelihood + motion_.log_density(p.pose, x, u);
         offsets[k] = d;
         log_tau[k] = l;
         log_max = std::max(log_max, l);
@@ -188,7 +214,7 @@ Pose2 Rbpf::draw(Particle& p, const Proposal& q, const OdometryDelta& u, double&
     // No information in the scan: the odometry proposal, weighted by the observation (6.5.4).
     ++stats_.match_failures;
     const Pose2 sampled = motion_.sample(p.pose, u, rng_);
-    gain = matcher_.evaluate(p.map, sampled).log_likelihood;
+    gain = matcher_.evaluate(p.map, sampled, 1, MatchTerms::kLikelihood).log_likelihood;
     ++stats_.evaluations;
     return sampled;
   }

@@ -70,6 +70,7 @@ struct RbpfStats {
   std::uint64_t resamplings = 0;
   std::uint64_t match_failures = 0;   // particle-updates that fell back to the motion model
   std::uint64_t evaluations = 0;      // scan-likelihood evaluations
+  std::uint64_t unlogged_scans = 0;   // gated scans left out of the trajectories (nodes short)
   double last_neff = 0.0;
 };
 
@@ -87,6 +88,7 @@ class Rbpf {
   const Pose2& pose(std::size_t particle) const { return current_[particle].pose; }
   NodeHandle leaf(std::size_t particle) const { return current_[particle].leaf; }
   const TrajectoryPool& trajectories() const { return trajectories_; }
+  const ScanMatcher& matcher() const { return matcher_; }
   const PatchPool<SlamCell>& patch_pool() const { return pool_; }
   std::span<const double> normalized_weights() const { return {weights_.data(), params_.particles}; }
   const RbpfStats& stats() const { return stats_; }
@@ -112,6 +114,10 @@ class Rbpf {
   };
   void compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
+  // A scan skipped by the update gating still gets a pose in every particle's trajectory, so that
+  // trajectory.txt has one line per processed scan (as GMapping logs every scan): the
+  // particle's last update moved by the odometry since. (A refused update changes nothing.)
+  void log_gated(const Pose2& odometry, hal::TimeUs stamp);
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
   void resample();

@@ -46,11 +46,6 @@ inline void mean_of(int x, int y, std::int8_t mean_x, std::int8_t mean_y, double
   mx = static_cast<double>(x) + 0.5 + static_cast<double>(mean_x) * kInv256;
   my = static_cast<double>(y) + 0.5 + static_cast<double>(mean_y) * kInv256;
 }
-inline double mean_d2(double gx, double gy, int x, int y, std::int8_t mean_x, std::int8_t mean_y) {
-  double mx = 0.0, my = 0.0;
-  mean_of(x, y, mean_x, mean_y, mx, my);
-  return (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
-}
 
 // Reads cells of one map, through a single patch pointer when a block of cells lies in one
 // patch (the common case: 32 x 32-cell patches, 3 x 3 windows).
@@ -80,7 +75,7 @@ struct Reader {
 // One beam scored by reading the map: the smallest d^2 (cells^2) over the kernel window around
 // endpoint cell (hx, hy), whose "one cell back" neighbour is (ox, oy) away; kNoMatch if none.
 inline double direct_beam(Reader& reader, const std::uint16_t* min_hits, int k, int hx, int hy, int ox, int oy,
-                          double gx, double gy) {
+                          double gx, double gy, double& best_x, double& best_y) {
   double best = kNoMatch;
   if (!reader.focus(hx, hy, k + 1)) return best;
   for (int y = hy - k; y <= hy + k; ++y) {
@@ -89,7 +84,14 @@ inline double direct_beam(Reader& reader, const std::uint16_t* min_hits, int k, 
       if (cell.hits < min_hits[cell.visits]) continue;
       const SlamCell behind = reader.at(x + ox, y + oy);
       if (behind.hits >= min_hits[behind.visits]) continue;
-      best = std::min(best, mean_d2(gx, gy, x, y, cell.mean_x, cell.mean_y));
+      double mx = 0.0, my = 0.0;
+      mean_of(x, y, cell.mean_x, cell.mean_y, mx, my);
+      const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+      if (d2 < best) {
+        best = d2;
+        best_x = mx;
+        best_y = my;
+      }
     }
   }
   return best;
@@ -143,28 +145,38 @@ namespace {
 
 // The endpoint kernel's contribution of one beam whose nearest full cell lies sqrt(best) cells
 // away (kNoMatch: none in the window), shared by the direct and the cached evaluation.
+template <MatchTerms kTerms>
 struct BeamScorer {
+  static constexpr bool kScore = kTerms != MatchTerms::kLikelihood;
+  static constexpr bool kLikelihood = kTerms != MatchTerms::kScore;
   double d2_scale, inv_sigma, inv_lsigma, null_likelihood;
-  void add(MatchResult& out, double best) const {
+  // Adds one beam to `out`; returns its kernel value (0 when unmatched or the score is not wanted).
+  double add(MatchResult& out, double best) const {
+    double kernel = 0.0;
     if (best < kNoMatch) {
       const double d2 = best * d2_scale;
       ++out.matched;
-      out.score += exp_neg(d2 * inv_sigma);
-      out.log_likelihood += -d2 * inv_lsigma;
-    } else {
+      if constexpr (kScore) {
+        kernel = exp_neg(d2 * inv_sigma);
+        out.score += kernel;
+      }
+      if constexpr (kLikelihood) out.log_likelihood += -d2 * inv_lsigma;
+    } else if constexpr (kLikelihood) {
       out.log_likelihood += null_likelihood;
     }
+    return kernel;
   }
 };
 
 }  // namespace
 
-MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
-  return score(map, pose, stride, /*use_cache=*/false, p_.sigma);
+MatchResult ScanMatcher::evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride, MatchTerms terms) const {
+  return score(map, pose, stride, /*use_cache=*/false, p_.sigma, terms);
 }
 
-MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride) const {
-  return score(map, pose, stride, /*use_cache=*/!windows_.empty(), p_.sigma);
+MatchResult ScanMatcher::evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride,
+                                         MatchTerms terms) const {
+  return score(map, pose, stride, /*use_cache=*/!windows_.empty(), p_.sigma, terms);
 }
 
 void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
@@ -230,22 +242,18 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   }
 }
 
-MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache,
-                               double sigma) const {
-  MatchResult out;
+template <class Sink>
+void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const {
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
-  const BeamScorer scorer{g.resolution * g.resolution, 1.0 / sigma, 1.0 / p_.likelihood_sigma, p_.null_likelihood};
   const bool far = is_far(f);
   const int k = p_.kernel;
   const int m = p_.cache_margin;
   Reader reader{map.patches()};
   for (std::size_t i = 0; i < count_; i += stride) {
     const Beam& b = beams_[i];
-    ++out.used;
     if (far) {
-      ++out.direct;
-      out.log_likelihood += p_.null_likelihood;
+      sink.beam(b, kNoMatch, 0.0, 0.0, /*direct=*/true);
       continue;
     }
     const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
@@ -253,7 +261,7 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
     const int hx = floor_int(gx), hy = floor_int(gy);
     const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
     const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
-    double best = kNoMatch;
+    double best = kNoMatch, best_x = 0.0, best_y = 0.0;
     const Window* w = use_cache ? &windows_[i] : nullptr;
     if (w != nullptr && w->count != kUncached && std::abs(hx - w->x) <= m && std::abs(hy - w->y) <= m) {
       // Branch-free over the block's few full cells: whether a cell is in this pose's window and
@@ -267,24 +275,137 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
                             static_cast<unsigned>(static_cast<unsigned>(c[j].dx - ddx + k) <= span) &
                             static_cast<unsigned>(static_cast<unsigned>(c[j].dy - ddy + k) <= span);
         const double d2 = (gx - c[j].mx) * (gx - c[j].mx) + (gy - c[j].my) * (gy - c[j].my);
-        best = (ok != 0 && d2 < best) ? d2 : best;
+        const bool take = ok != 0 && d2 < best;
+        best = take ? d2 : best;
+        if constexpr (Sink::kWantsMean) {
+          best_x = take ? c[j].mx : best_x;
+          best_y = take ? c[j].my : best_y;
+        }
       }
+      sink.beam(b, best, best_x, best_y, /*direct=*/false);
     } else {
-      ++out.direct;
-      best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy);
+      best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy, best_x, best_y);
+      sink.beam(b, best, best_x, best_y, /*direct=*/true);
     }
-    scorer.add(out, best);
   }
-  return out;
 }
 
-Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements,
-                         double sigma, MatchResult& result, std::uint32_t& evaluations) {
+namespace {
+
+// Sums the endpoint kernel and/or the likelihood over the beams.
+template <MatchTerms kTerms>
+struct ScoreSink {
+  static constexpr bool kWantsMean = false;
+  BeamScorer<kTerms> scorer;
+  MatchResult out{};
+  template <class B>
+  void beam(const B&, double best, double, double, bool direct) {
+    ++out.used;
+    out.direct += direct ? 1u : 0u;
+    scorer.add(out, best);
+  }
+};
+
+// The weighted sums of a 2D rigid alignment of the beam endpoints (robot frame, cells) onto their
+// matched cell means (map frame, cells), each weighted by its kernel value, plus the score.
+struct AlignSink {
+  static constexpr bool kWantsMean = true;
+  BeamScorer<MatchTerms::kScore> scorer;
+  MatchResult out{};
+  double w = 0, px = 0, py = 0, qx = 0, qy = 0, dot = 0, cross = 0;
+  template <class B>
+  void beam(const B& b, double best, double mx, double my, bool direct) {
+    ++out.used;
+    out.direct += direct ? 1u : 0u;
+    const double wi = scorer.add(out, best);
+    w += wi;
+    px += wi * b.hit_x;
+    py += wi * b.hit_y;
+    qx += wi * mx;
+    qy += wi * my;
+    dot += wi * (b.hit_x * mx + b.hit_y * my);
+    cross += wi * (b.hit_x * my - b.hit_y * mx);
+  }
+};
+
+}  // namespace
+
+MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
+                               MatchTerms terms) const {
+  const GridGeometry& g = map.geometry();
+  const double d2_scale = g.resolution * g.resolution;
+  const double inv_sigma = 1.0 / sigma, inv_lsigma = 1.0 / p_.likelihood_sigma;
+  switch (terms) {
+    case MatchTerms::kScore: {
+      ScoreSink<MatchTerms::kScore> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
+      visit(map, pose, stride, use_cache, sink);
+      return sink.out;
+    }
+    case MatchTerms::kLikelihood: {
+      ScoreSink<MatchTerms::kLikelihood> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
+      visit(map, pose, stride, use_cache, sink);
+      return sink.out;
+    }
+    case MatchTerms::kBoth:
+      break;
+  }
+  ScoreSink<MatchTerms::kBoth> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
+  visit(map, pose, stride, use_cache, sink);
+  return sink.out;
+}
+
+Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
+                         std::uint32_t& evaluations) {
+  const GridGeometry& g = map.geometry();
+  const BeamScorer<MatchTerms::kScore> scorer{g.resolution * g.resolution, 1.0 / sigma, 1.0 / p_.likelihood_sigma,
+                                              p_.null_likelihood};
   Pose2 current = start;
-  MatchResult current_result = score(map, current, 1, !windows_.empty(), sigma);
+  Pose2 best_pose = start;
+  MatchResult best{};
+  best.score = -1.0;
+  for (int it = 0; it <= iterations; ++it) {
+    AlignSink sink{scorer};
+    visit(map, current, 1, !windows_.empty(), sink);
+    ++evaluations;
+    if (4 * sink.out.direct > sink.out.used) {
+      anchor(map, current);
+      sink = AlignSink{scorer};
+      visit(map, current, 1, !windows_.empty(), sink);
+    }
+    // Each step maximises a quadratic bound of the kernel sum for the current pairing, so the
+    // score rises while the pairing holds. Along a wall the pairing slides from cell mean to cell
+    // mean and a step can lose a little; stopping there left 5 mm / 7 mrad worst-case errors on
+    // the synthetic test where running on to convergence gives 4 mm / 3.7 mrad: keep the best.
+    if (sink.out.score > best.score) {
+      best = sink.out;
+      best_pose = current;
+    }
+    if (it == iterations || sink.w <= 0.0) break;
+    const double inv = 1.0 / sink.w;
+    const double pxm = sink.px * inv, pym = sink.py * inv, qxm = sink.qx * inv, qym = sink.qy * inv;
+    const double a = sink.dot - sink.w * (pxm * qxm + pym * qym);
+    const double b = sink.cross - sink.w * (pxm * qym - pym * qxm);
+    const double theta = std::atan2(b, a);
+    const double c = std::cos(theta), s = std::sin(theta);
+    const Pose2 next{g.origin_x + (qxm - (c * pxm - s * pym)) * g.resolution,
+                     g.origin_y + (qym - (s * pxm + c * pym)) * g.resolution, theta};
+    const bool converged = std::abs(next.x - current.x) < 1e-4 && std::abs(next.y - current.y) < 1e-4 &&
+                           std::abs(normalize_angle(next.theta - current.theta)) < 1e-4;
+    current = next;
+    if (converged) break;
+  }
+  result = best;
+  return best_pose;
+}
+
+Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations) {
+  const double sigma = p_.sigma;
+  double ldelta = p_.linear_step, adelta = p_.angular_step;
+  Pose2 current = start;
+  MatchResult current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
   if (4 * current_result.direct > current_result.used) {
     anchor(map, current);
-    current_result = score(map, current, 1, !windows_.empty(), sigma);
+    current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
   }
   ++evaluations;
   int refinement = 0;
@@ -299,7 +420,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
       adelta *= 0.5;
       last_move = -1;
     }
-    if (!(current_result.score > best_score) && refinement >= refinements) break;
+    if (!(current_result.score > best_score) && refinement >= p_.refinements) break;
     best_score = current_result.score;
     // Re-centre the cache once the climb has walked away from it (a quarter of the beams read
     // the map directly at the current pose); the results do not depend on where it is.
@@ -317,7 +438,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
       if (last_move >= 0 && j == (last_move ^ 1)) continue;
       const Pose2& mv = moves[j];
       const Pose2 candidate{current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
-      const MatchResult r = score(map, candidate, 1, !windows_.empty(), sigma);
+      const MatchResult r = score(map, candidate, 1, !windows_.empty(), sigma, MatchTerms::kScore);
       ++evaluations;
       if (r.score > best_local_result.score) {
         best_local_result = r;
@@ -333,36 +454,68 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, double ldelta, 
   return current;
 }
 
+Pose2 ScanMatcher::climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result,
+                                   std::uint32_t& evaluations) {
+  anchor(map, start);  // re-anchored as the climb walks
+  Pose2 pose = climb(map, start, result, evaluations);
+  if (p_.refine_sigma > 0.0 && p_.refine_iterations > 0) {
+    pose = align(map, pose, p_.refine_sigma, p_.refine_iterations, result, evaluations);
+  }
+  return pose;
+}
+
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                             std::uint32_t& evaluations) {
-  Pose2 current = start;
   evaluations = 0;
+  int best_k = 0, second_k = 0;
+  bool have_second = false;
   if (rotation_range > 0.0 && p_.rotation_search_step > 0.0) {
     const std::size_t stride = static_cast<std::size_t>(p_.rotation_search_stride < 1 ? 1 : p_.rotation_search_stride);
-    const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, 64.0));
-    double best_score = evaluate(map, start, stride).score;
+    constexpr int kMaxSteps = 64;
+    const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, kMaxSteps));
+    double scores[2 * kMaxSteps + 1];  // heading start + k steps at scores[steps + k]
+    const auto heading = [&](int k) { return normalize_angle(start.theta + k * p_.rotation_search_step); };
+    scores[steps] = evaluate(map, start, stride, MatchTerms::kScore).score;
     ++evaluations;
     // Outward from the start, so that among equal scores the smallest correction wins.
     for (int k = 1; k <= steps; ++k) {
       for (const int sign : {1, -1}) {
-        const Pose2 candidate{start.x, start.y, normalize_angle(start.theta + sign * k * p_.rotation_search_step)};
-        const double s = evaluate(map, candidate, stride).score;
+        const int j = sign * k;
+        scores[steps + j] = evaluate(map, {start.x, start.y, heading(j)}, stride, MatchTerms::kScore).score;
         ++evaluations;
-        if (s > best_score) {
-          best_score = s;
-          current = candidate;
-        }
+        if (scores[steps + j] > scores[steps + best_k]) best_k = j;
       }
     }
+    // The best other local maximum, far enough from the first to lie in another basin.
+    if (p_.second_peak_ratio > 0.0) {
+      double second = -1.0;
+      for (int k = -steps; k <= steps; ++k) {
+        const double s = scores[steps + k];
+        const bool peak = (k == -steps || s >= scores[steps + k - 1]) && (k == steps || s >= scores[steps + k + 1]);
+        if (peak && std::abs(k - best_k) >= p_.second_peak_separation && s > second) {
+          second = s;
+          second_k = k;
+        }
+      }
+      have_second = second >= p_.second_peak_ratio * scores[steps + best_k];
+    }
   }
-  // The cache is anchored where the climb starts (re-anchored as it walks).
-  anchor(map, current);
-  current = climb(map, current, p_.linear_step, p_.angular_step, p_.refinements, p_.sigma, best, evaluations);
-  if (p_.refine_sigma > 0.0) {
-    current = climb(map, current, p_.refine_linear_step, p_.refine_angular_step, p_.refine_refinements,
-                    p_.refine_sigma, best, evaluations);
+  const Pose2 first_start{start.x, start.y, normalize_angle(start.theta + best_k * p_.rotation_search_step)};
+  Pose2 pose = climb_and_align(map, first_start, best, evaluations);
+  if (have_second) {
+    ++second_starts_;
+    MatchResult other;
+    const Pose2 second_start{start.x, start.y, normalize_angle(start.theta + second_k * p_.rotation_search_step)};
+    const Pose2 alt = climb_and_align(map, second_start, other, evaluations);
+    if (other.score > best.score) {
+      ++second_wins_;
+      best = other;
+      pose = alt;
+    } else {
+      anchor(map, pose);  // callers expect the cache near the returned pose
+    }
   }
-  return current;
+  return pose;
 }
 
 }  // namespace core

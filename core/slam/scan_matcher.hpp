@@ -41,22 +41,32 @@ struct ScanMatcherParams {
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
-  int refinements = 5;              // step halvings (GMapping `iterations`)
-  // After the climb on the wide kernel, a second climb from its result on the sharp kernel
-  // exp(-d^2 / refine_sigma) (0: none). The wide kernel is nearly flat inside its window (0.9-1.0
-  // per matched beam), so it mostly counts matched beams and its climb stops anywhere on a
-  // plateau; the sharp one (d = 5 cm scores e^-1) pulls the endpoints onto the cell means. The
-  // wide climb keeps its basin for Intel's large odometry errors. Values from ten-seed runs on
-  // Intel (docs/benchmarks/slam.md).
-  double refine_sigma = 0.0025;      // m^2
-  double refine_linear_step = 0.02;  // m
-  double refine_angular_step = 0.01; // rad
-  int refine_refinements = 4;
+  // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that
+  // the refinement takes over, and the climb's finer steps changed nothing on Intel but time.
+  int refinements = 2;
+  // After the climb on the wide kernel, an alignment from its result on the sharp kernel
+  // exp(-d^2 / refine_sigma) (0: none): each endpoint is paired with the mean of its best cell,
+  // the rigid motion that maximises the kernel-weighted fit is solved in closed form, and that
+  // repeats until the pose stops moving (at most refine_iterations times); the best-scoring
+  // pose wins. The wide kernel is nearly
+  // flat inside its window (0.9-1.0 per matched beam), so it mostly counts matched beams and its
+  // climb stops anywhere on a plateau; the sharp one (d = 5 cm scores e^-1) pulls the endpoints
+  // onto the cell means. The wide climb keeps its basin for Intel's large odometry errors.
+  // Values from ten-seed runs on Intel (docs/benchmarks/slam.md).
+  double refine_sigma = 0.0025;  // m^2
+  int refine_iterations = 20;
   // Before hill climbing, headings within +-search_range of the start are tried in steps of
   // search_step on every search_stride-th beam, and the climb starts from the best: raw odometry
   // heading errors of 10-25 deg between updates (Intel) are outside hill climbing's basin.
   double rotation_search_step = 0.0175;  // rad (1 deg)
   int rotation_search_stride = 4;
+  // The coarse heading score can put the right heading second: when another local maximum at
+  // least second_peak_separation steps away scores at least second_peak_ratio of the best, the
+  // climb and alignment also run from there and the better final fit wins (0: never). On Intel
+  // this fires for about 3 % of the proposals and the second start wins almost half of those;
+  // it removed the misaligned updates behind the bad seeds (docs/benchmarks/slam.md).
+  double second_peak_ratio = 0.9;
+  int second_peak_separation = 5;
   // The match fails (no information in the scan, thesis 6.5.4) when fewer than this share of
   // the used beams found a partner in the map.
   double min_matched_fraction = 0.25;
@@ -64,6 +74,10 @@ struct ScanMatcherParams {
   // whose endpoint cell moved at most this far from the anchor's is scored from the cache.
   int cache_margin = 1;
 };
+
+// Which sums an evaluation needs: hill climbing uses the score only, the proposal the likelihood
+// only (the other stays 0).
+enum class MatchTerms : std::uint8_t { kScore, kLikelihood, kBoth };
 
 struct MatchResult {
   double score = 0.0;
@@ -87,18 +101,21 @@ class ScanMatcher {
   void prepare(const hal::LaserScan& scan, const Pose2& laser_mount, double resolution);
 
   // `stride` > 1 evaluates every stride-th prepared beam only (coarse searches).
-  MatchResult evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride = 1) const;
+  MatchResult evaluate(const SlamMap& map, const Pose2& pose, std::size_t stride = 1,
+                       MatchTerms terms = MatchTerms::kBoth) const;
 
   // Fills the window cache for `map` around `pose`. evaluate_cached() must then be given the
   // same map, unchanged.
   void anchor(const SlamMap& map, const Pose2& pose);
   // Same result as evaluate(map, pose) (bit for bit), from the cache where it covers a beam.
-  MatchResult evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride = 1) const;
+  MatchResult evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride = 1,
+                              MatchTerms terms = MatchTerms::kBoth) const;
 
-  // A heading search over +-rotation_range (0: none), then hill climbing (GMapping's optimiser:
-  // six moves, halving steps). Returns the best pose; `best` receives its evaluation;
-  // `evaluations` counts map evaluations spent (coarse ones included). Leaves the window cache
-  // anchored near the returned pose.
+  // A heading search over +-rotation_range (0: none), hill climbing (GMapping's optimiser: six
+  // moves, halving steps), then the sharp-kernel alignment; from a second heading peak as well
+  // when the search found one nearly as good. Returns the best pose; `best`
+  // receives its score and beam counts (no likelihood); `evaluations` counts map evaluations
+  // spent (coarse ones included). Leaves the window cache anchored near the returned pose.
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                  std::uint32_t& evaluations);
 
@@ -108,14 +125,26 @@ class ScanMatcher {
   std::size_t beams() const { return count_; }
   // Cache fills done since construction (for the benchmark's accounting).
   std::uint64_t anchors() const { return anchors_; }
+  // Optimisations that also climbed from a second heading peak, and those where it won.
+  std::uint64_t second_starts() const { return second_starts_; }
+  std::uint64_t second_wins() const { return second_wins_; }
 
  private:
   // Hill climbing on every beam, scored with the kernel exp(-d^2 / sigma), from the window cache.
-  Pose2 climb(const SlamMap& map, const Pose2& start, double ldelta, double adelta, int refinements, double sigma,
-              MatchResult& result, std::uint32_t& evaluations);
-  // The one evaluation loop behind evaluate() and evaluate_cached(): with use_cache, beams whose
-  // window is cached are scored from it, the others read the map (same arithmetic either way).
-  MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma) const;
+  Pose2 climb(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
+  // The one evaluation loop behind every score: per beam, the nearest full cell mean in its window
+  // (from the window cache with use_cache where it covers the beam, else read from the map; same
+  // arithmetic either way) goes to sink.beam(beam, d2 or kNoMatch, mean_x, mean_y, direct).
+  template <class Sink>
+  void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const;
+  MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
+                    MatchTerms terms) const;
+  // Alignment on the kernel exp(-d^2 / sigma): pair each endpoint with its nearest cell mean,
+  // solve the kernel-weighted rigid alignment in closed form, repeat until it settles; best pose wins.
+  Pose2 align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
+              std::uint32_t& evaluations);
+  // Climb and alignment from `start` (the cache anchored there first).
+  Pose2 climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
 
   struct Beam {
     double hit_x, hit_y;    // endpoint in the robot frame, in cells
@@ -145,6 +174,7 @@ class ScanMatcher {
   std::span<Window> windows_{};
   std::span<Candidate> candidates_{};
   std::uint64_t anchors_ = 0;
+  std::uint64_t second_starts_ = 0, second_wins_ = 0;
 };
 
 }  // namespace core

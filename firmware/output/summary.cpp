@@ -38,10 +38,13 @@ void write_slam(JsonWriter& j, const core::Rbpf& slam) {
       .value("updates", s.updates)
       .value("skipped_by_gating", s.skipped)
       .value("refused_updates", s.refused_updates)
+      .value("unlogged_scans", s.unlogged_scans)
       .value("rejected_inputs", s.rejected_inputs)
       .value("resamplings", s.resamplings)
       .value("match_failures", s.match_failures)
       .value("likelihood_evaluations", s.evaluations)
+      .value("second_heading_starts", slam.matcher().second_starts())
+      .value("second_heading_wins", slam.matcher().second_wins())
       .value("last_neff", s.last_neff)
       .end_object();
 }

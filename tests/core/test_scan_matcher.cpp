@@ -77,13 +77,13 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
   }
 }
 
-TEST_CASE("scan matcher: the sharp-kernel refinement lands closer to the truth than the wide climb", "[matcher]") {
+TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth than the wide climb", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
   core::ScanMatcherParams wide_only;
   wide_only.refine_sigma = 0.0;
   core::ScanMatcher wide(wide_only);
-  core::ScanMatcher refined;  // defaults: the wide climb, then the sharp one
+  core::ScanMatcher refined;  // defaults: the wide climb, then the sharp-kernel alignment
   REQUIRE(refined.params().refine_sigma > 0.0);
   core::Rng rng(11);
   double wide_sum = 0.0, refined_sum = 0.0, refined_worst = 0.0, refined_worst_theta = 0.0;
@@ -111,10 +111,73 @@ TEST_CASE("scan matcher: the sharp-kernel refinement lands closer to the truth t
   }
   INFO("mean position error: wide " << wide_sum / trials << " m, refined " << refined_sum / trials << " m; refined worst "
                                      << refined_worst << " m, " << refined_worst_theta << " rad");
-  CHECK(refined_sum < 0.5 * wide_sum);
-  CHECK(refined_sum / trials < 0.01);
-  CHECK(refined_worst < 0.025);
-  CHECK(refined_worst_theta < 0.004);
+  // (Measured: wide 26 mm mean; aligned 4.0 mm mean, 11.7 mm / 3.7 mrad worst.)
+  CHECK(refined_sum < 0.25 * wide_sum);
+  CHECK(refined_sum / trials < 0.006);
+  CHECK(refined_worst < 0.02);
+  CHECK(refined_worst_theta < 0.005);
+}
+
+TEST_CASE("scan matcher: the alignment started at the true pose stays there", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  core::ScanMatcher matcher;
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    matcher.prepare(scan, {}, 0.05);
+    core::MatchResult r;
+    std::uint32_t evals = 0;
+    // No heading search and a climb that finds nothing better: what moves is the alignment.
+    const core::Pose2 found = matcher.optimize(f.map, truth, 0.0, r, evals);
+    INFO("from the truth " << truth.x << " " << truth.y << " -> off by " << found.x - truth.x << " "
+                           << found.y - truth.y << " " << found.theta - truth.theta << " after " << evals << " evaluations");
+    CHECK(std::hypot(found.x - truth.x, found.y - truth.y) < 0.01);  // the map and scan carry range noise
+    CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.003);
+    CHECK(r.matched > r.used / 2);
+  }
+}
+
+TEST_CASE("scan matcher: a second heading peak is climbed too, and the better fit wins", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  core::ScanMatcherParams one_peak;
+  one_peak.second_peak_ratio = 0.0;
+  core::ScanMatcherParams any_peak;
+  any_peak.second_peak_ratio = 0.01;  // every other local maximum qualifies
+  core::ScanMatcher single(one_peak), both(any_peak);
+  core::Rng rng(3);
+  int wins = 0;
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    single.prepare(scan, {}, 0.05);
+    both.prepare(scan, {}, 0.05);
+    for (int k = 0; k < 6; ++k) {
+      const core::Pose2 start{truth.x + 0.05 * rng.gaussian(), truth.y + 0.05 * rng.gaussian(),
+                              truth.theta + 0.2 * rng.gaussian()};
+      core::MatchResult r1, r2;
+      std::uint32_t e1 = 0, e2 = 0;
+      const std::uint64_t won_before = both.second_wins();
+      const core::Pose2 a = single.optimize(f.map, start, 0.35, r1, e1);
+      const core::Pose2 b = both.optimize(f.map, start, 0.35, r2, e2);
+      INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << r1.score << ", two "
+                    << r2.score);
+      CHECK(r2.score >= r1.score);
+      if (both.second_wins() > won_before) {
+        ++wins;
+        CHECK(r2.score > r1.score);
+        CHECK(e2 > e1);
+      } else {
+        CHECK(b.x == a.x);  // the first peak's result, unchanged
+        CHECK(b.theta == a.theta);
+      }
+    }
+  }
+  CHECK(both.second_starts() > 0);
+  CHECK(single.second_starts() == 0);
+  INFO("second peak won " << wins << " of " << both.second_starts());
+  CHECK(both.second_wins() == static_cast<std::uint64_t>(wins));
 }
 
 namespace {
