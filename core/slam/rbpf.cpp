@@ -11,7 +11,8 @@
 namespace core {
 
 Status Rbpf::init(Arena& arena, const RbpfParams& p) {
-  if (p.particles == 0 || p.particles > config::kMaxParticles || p.patch_pool_size > config::kMaxSlamPatches) {
+  if (p.particles == 0 || p.particles > config::kMaxParticles || p.patch_pool_size > config::kMaxSlamPatches ||
+      p.gated_log_capacity > config::kMaxLoggedPoses) {
     return Status::kCapacityExceeded;
   }
   if (!(p.linear_update >= 0.0) || !(p.angular_update >= 0.0) || !(p.resample_threshold >= 0.0) ||
@@ -30,6 +31,8 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   if ((s = matcher_.init(arena)) != Status::kOk) return s;
   s = trajectories_.init(arena, p.trajectory_nodes);
   if (s != Status::kOk) return s;
+  gated_ = arena.carve<GatedScan>(p.gated_log_capacity, "slam_gated_log");
+  if (gated_.empty() && p.gated_log_capacity != 0) return Status::kCapacityExceeded;
   for (std::size_t i = 0; i < p.particles; ++i) {
     if ((s = set_a_[i].map.init(arena, pool_, p.map_geometry)) != Status::kOk) return s;
     if ((s = set_b_[i].map.init(arena, pool_, p.map_geometry)) != Status::kOk) return s;
@@ -121,26 +124,13 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
 }
 
 void Rbpf::log_gated(const Pose2& odometry, hal::TimeUs stamp) {
-  const std::size_t n = params_.particles;
-  // Never at the expense of the next update, which needs n nodes of its own.
-  if (trajectories_.capacity() - trajectories_.in_use() < 2 * n) {
+  if (gated_count_ == gated_.size()) {
     ++stats_.unlogged_scans;
     return;
   }
   const Pose2 moved = relative(last_odometry_, odometry);
-  for (std::size_t i = 0; i < n; ++i) {
-    Particle& p = current_[i];
-    NodeHandle leaf = kNoNode;
-    if (twin_[i] < i) {
-      // Same pose and leaf as its twin, whose node was just added: share it.
-      leaf = current_[twin_[i]].leaf;
-      trajectories_.retain(leaf);
-    } else {
-      leaf = trajectories_.add(p.leaf, compose(p.pose, moved), stamp);
-    }
-    trajectories_.release(p.leaf);
-    p.leaf = leaf;
-  }
+  gated_[gated_count_++] = {stamp, static_cast<float>(moved.x), static_cast<float>(moved.y),
+                            static_cast<float>(moved.theta), static_cast<std::uint32_t>(stats_.updates)};
 }
 
 void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) {

@@ -52,6 +52,21 @@ struct RbpfParams {
   // with more particles get more (firmware/run/slam_setup.cpp).
   std::size_t patch_pool_size = 15000;
   std::size_t trajectory_nodes = 65536;
+  // Scans skipped by the update gating, logged for trajectory.txt (see GatedScan): 24 bytes each,
+  // 384 KiB; a longer run counts the rest in unlogged_scans. Intel has 121, FR079 4222, a 15-min
+  // exploration at 10 Hz about 8000.
+  std::size_t gated_log_capacity = 16384;
+};
+
+// A scan the update gating skipped, so that trajectory.txt can hold one pose per processed scan
+// (as GMapping logs every scan): its odometry since the last update, the same for every particle,
+// and which update it follows (0: the first scan). A particle's pose at that scan is its pose at
+// that update (the update-th node of its path) composed with `motion`. Kept outside the
+// trajectory tree so that logging it never takes nodes the updates need.
+struct GatedScan {
+  hal::TimeUs stamp = 0;
+  float motion_x = 0.0f, motion_y = 0.0f, motion_theta = 0.0f;
+  std::uint32_t after_update = 0;
 };
 
 enum class UpdateResult : std::uint8_t {
@@ -70,7 +85,7 @@ struct RbpfStats {
   std::uint64_t resamplings = 0;
   std::uint64_t match_failures = 0;   // particle-updates that fell back to the motion model
   std::uint64_t evaluations = 0;      // scan-likelihood evaluations
-  std::uint64_t unlogged_scans = 0;   // gated scans left out of the trajectories (nodes short)
+  std::uint64_t unlogged_scans = 0;   // gated scans beyond the gated log's capacity
   double last_neff = 0.0;
 };
 
@@ -89,6 +104,7 @@ class Rbpf {
   NodeHandle leaf(std::size_t particle) const { return current_[particle].leaf; }
   const TrajectoryPool& trajectories() const { return trajectories_; }
   const ScanMatcher& matcher() const { return matcher_; }
+  std::span<const GatedScan> gated_scans() const { return {gated_.data(), gated_count_}; }
   const PatchPool<SlamCell>& patch_pool() const { return pool_; }
   std::span<const double> normalized_weights() const { return {weights_.data(), params_.particles}; }
   const RbpfStats& stats() const { return stats_; }
@@ -114,9 +130,7 @@ class Rbpf {
   };
   void compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
-  // A scan skipped by the update gating still gets a pose in every particle's trajectory, so that
-  // trajectory.txt has one line per processed scan (as GMapping logs every scan): the
-  // particle's last update moved by the odometry since. (A refused update changes nothing.)
+  // Appends a scan skipped by the gating to the gated log (a refused update logs nothing).
   void log_gated(const Pose2& odometry, hal::TimeUs stamp);
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
@@ -142,6 +156,8 @@ class Rbpf {
   // proposal; only the draw from it differs. twin_[i] = i otherwise.
   std::array<std::size_t, config::kMaxParticles> twin_{};
   std::array<Proposal, config::kMaxParticles> proposals_{};
+  std::span<GatedScan> gated_{};
+  std::size_t gated_count_ = 0;
   std::span<std::uint8_t> touched_{};  // per patch, scratch for the capacity check
   std::span<std::uint8_t> clones_{};  // per pool patch: clones of it counted by the capacity check
   GridGeometry patch_grid_{};

@@ -15,11 +15,22 @@ std::vector<core::StampedPose> output_trajectory(const core::MappingController& 
   if (c.estimator() != core::Estimator::kRbpfSlam) return {c.trajectory().begin(), c.trajectory().end()};
   const core::Rbpf& slam = c.slam();
   const core::TrajectoryPool& pool = slam.trajectories();
-  std::vector<core::StampedPose> path;
+  std::vector<core::StampedPose> updates;  // the best particle's pose at each update, oldest first
   for (core::NodeHandle h = slam.leaf(slam.best_particle()); h != core::kNoNode; h = pool.node(h).parent) {
-    path.push_back({pool.node(h).stamp, pool.node(h).pose});
+    updates.push_back({pool.node(h).stamp, pool.node(h).pose});
   }
-  std::reverse(path.begin(), path.end());
+  std::reverse(updates.begin(), updates.end());
+  // Each gated scan after the update it follows, at that update's pose moved by its odometry.
+  std::vector<core::StampedPose> path;
+  const std::span<const core::GatedScan> gated = slam.gated_scans();
+  std::size_t g = 0;
+  for (std::size_t k = 0; k < updates.size(); ++k) {
+    path.push_back(updates[k]);
+    for (; g < gated.size() && gated[g].after_update == k; ++g) {
+      const core::Pose2 motion{gated[g].motion_x, gated[g].motion_y, gated[g].motion_theta};
+      path.push_back({gated[g].stamp, core::compose(updates[k].pose, motion)});
+    }
+  }
   return path;
 }
 

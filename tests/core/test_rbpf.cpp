@@ -142,35 +142,34 @@ TEST_CASE("rbpf: the trajectory tree holds exactly the nodes the particles desce
   CHECK(rig.filter->trajectories().in_use() <= 30 * 24 + 1);
 }
 
-TEST_CASE("rbpf: a scan skipped by the gating gets its odometry-moved pose in every trajectory", "[rbpf]") {
+TEST_CASE("rbpf: a scan skipped by the gating is logged with its odometry since the last update", "[rbpf]") {
   FilterRig rig(12);
   for (int i = 0; i < 8; ++i) rig.step(i);
+  REQUIRE(rig.filter->stats().updates == 7);
+  REQUIRE(rig.filter->gated_scans().empty());
   const core::Pose2 last_odom{0.95 * 0.6 * 7, 0.0, 0.02 * 7};
   // 0.2 m further and 0.1 rad turned: under both update thresholds (0.5 m, 0.5 rad).
   const core::Pose2 moved{0.2, 0.0, 0.1};
   const hal::TimeUs stamp = 7'400'000;
-  const core::Pose2 odom = core::compose(last_odom, moved);
   const core::Pose2 truth{2.0 + 0.6 * 7 + 0.2, 7.5, 0.24};
-  const std::size_t depth = rig.filter->trajectories().depth(rig.filter->leaf(0));
-  REQUIRE(rig.filter->update(rig.scan_at(truth, stamp), odom, stamp) == core::UpdateResult::kSkipped);
-  CHECK(rig.filter->stats().unlogged_scans == 0);
-  for (std::size_t p = 0; p < 12; ++p) {
-    const core::TrajectoryNode& n = rig.filter->trajectories().node(rig.filter->leaf(p));
-    const core::Pose2 expected = core::compose(rig.filter->pose(p), moved);
-    CHECK(rig.filter->trajectories().depth(rig.filter->leaf(p)) == depth + 1);
-    CHECK(n.stamp == stamp);
-    CHECK(n.pose.x == Approx(expected.x).margin(1e-12));
-    CHECK(n.pose.y == Approx(expected.y).margin(1e-12));
-    CHECK(n.pose.theta == Approx(expected.theta).margin(1e-12));
-    // The filter's own pose stays at its last update: the next one starts from there.
-    CHECK(rig.filter->pose(p).x != n.pose.x);
-  }
-  // The next update continues below the logged node.
+  const std::size_t nodes = rig.filter->trajectories().in_use();
+  REQUIRE(rig.filter->update(rig.scan_at(truth, stamp), core::compose(last_odom, moved), stamp) ==
+          core::UpdateResult::kSkipped);
+  REQUIRE(rig.filter->gated_scans().size() == 1);
+  const core::GatedScan& g = rig.filter->gated_scans()[0];
+  CHECK(g.stamp == stamp);
+  CHECK(g.after_update == 7);
+  CHECK(g.motion_x == Approx(0.2).margin(1e-6));
+  CHECK(g.motion_y == Approx(0.0).margin(1e-6));
+  CHECK(g.motion_theta == Approx(0.1).margin(1e-6));
+  // Nothing else changes: no trajectory node is taken, the next update continues as before.
+  CHECK(rig.filter->trajectories().in_use() == nodes);
   REQUIRE(rig.step(8) == core::UpdateResult::kUpdated);
-  CHECK(rig.filter->trajectories().depth(rig.filter->leaf(0)) == depth + 2);
+  CHECK(rig.filter->trajectories().depth(rig.filter->leaf(0)) == 9);
+  CHECK(rig.filter->stats().unlogged_scans == 0);
 }
 
-TEST_CASE("rbpf: gated scans are not logged when the next update would lack nodes", "[rbpf]") {
+TEST_CASE("rbpf: gated scans beyond the gated log's capacity are counted, updates go on", "[rbpf]") {
   test_support::BoxWorld room = room_world();
   std::vector<std::byte> buffer(std::size_t{64} << 20);
   core::Arena arena{buffer};
@@ -181,31 +180,32 @@ TEST_CASE("rbpf: gated scans are not logged when the next update would lack node
   p.map_geometry = {0.0, 0.0, 0.05, 512, 256};
   p.patch_pool_size = 512;
   p.linear_update = 0.5;
-  // The root and 4 nodes of the first update leave 8 free: the first gated scan is logged (8 >= 2
-  // x 4), which leaves at most 7, so the next two are not.
-  p.trajectory_nodes = 13;
+  p.gated_log_capacity = 2;
   REQUIRE(filter->init(arena, p) == core::Status::kOk);
   sim::SimLaser laser;
   sim::LaserSpec spec = sim::LaserSpec::sick_lms();
   spec.dropout_probability = 0.0;
   REQUIRE(laser.init(room.view(), spec, 3, {}));
-  const auto scan = [&](const core::Pose2& at, hal::TimeUs t) {
-    laser.tick(t, at);
+  const auto scan = [&](double x, hal::TimeUs t) {
+    laser.tick(t, {x, 7.5, 0.0});
     hal::LaserScan s;
     REQUIRE(laser.read(t, s) == hal::ReadStatus::kOk);
     return s;
   };
-  REQUIRE(filter->update(scan({2.0, 7.5, 0.0}, 0), {0.0, 0.0, 0.0}, 0) == core::UpdateResult::kFirstScan);
-  REQUIRE(filter->update(scan({2.6, 7.5, 0.0}, 1'000'000), {0.6, 0.0, 0.0}, 1'000'000) == core::UpdateResult::kUpdated);
-  for (int k = 1; k <= 3; ++k) {
-    const hal::TimeUs t = 1'000'000 + k * 100'000;
-    REQUIRE(filter->update(scan({2.6 + 0.05 * k, 7.5, 0.0}, t), {0.6 + 0.05 * k, 0.0, 0.0}, t) ==
-            core::UpdateResult::kSkipped);
+  REQUIRE(filter->update(scan(2.0, 0), {0.0, 0.0, 0.0}, 0) == core::UpdateResult::kFirstScan);
+  for (int k = 1; k <= 3; ++k) {  // 5 cm steps: gated
+    const hal::TimeUs t = k * 100'000;
+    REQUIRE(filter->update(scan(2.0 + 0.05 * k, t), {0.05 * k, 0.0, 0.0}, t) == core::UpdateResult::kSkipped);
   }
-  CHECK(filter->trajectories().depth(filter->leaf(0)) == 3);
-  CHECK(filter->stats().unlogged_scans == 2);
-  CHECK(filter->trajectories().capacity() - filter->trajectories().in_use() >= 4);
-  CHECK(filter->trajectories().exhausted() == 0);
+  CHECK(filter->gated_scans().size() == 2);
+  CHECK(filter->stats().unlogged_scans == 1);
+  CHECK(filter->gated_scans()[1].after_update == 0);
+  CHECK(filter->update(scan(2.6, 1'000'000), {0.6, 0.0, 0.0}, 1'000'000) == core::UpdateResult::kUpdated);
+  // An absurd capacity is refused at init.
+  core::RbpfParams too_big = p;
+  too_big.gated_log_capacity = core::config::kMaxLoggedPoses + 1;
+  core::Rbpf other;
+  CHECK(other.init(arena, too_big) == core::Status::kCapacityExceeded);
 }
 
 TEST_CASE("rbpf: same inputs and seed give bit-identical poses; updates allocate nothing", "[rbpf][alloc]") {
