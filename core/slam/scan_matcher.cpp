@@ -374,8 +374,9 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
     }
     // Each step maximises a quadratic bound of the kernel sum for the current pairing, so the
     // score rises while the pairing holds. Along a wall the pairing slides from cell mean to cell
-    // mean and a step can lose a little; stopping there left 5 mm / 7 mrad worst-case errors on
-    // the synthetic test where running on to convergence gives 4 mm / 3.7 mrad: keep the best.
+    // mean and a step can lose a little; stopping there left a 5 mm mean and a 7 mrad worst
+    // heading error on the synthetic test, where running on to convergence gives 4 mm and
+    // 3.7 mrad: run on and keep the best.
     if (sink.out.score > best.score) {
       best = sink.out;
       best_pose = current;
@@ -467,21 +468,24 @@ Pose2 ScanMatcher::climb_and_align(const SlamMap& map, const Pose2& start, Match
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                             std::uint32_t& evaluations) {
   evaluations = 0;
+  // The start turned by k heading-search steps.
+  const auto turned = [&](int k) {
+    return Pose2{start.x, start.y, normalize_angle(start.theta + k * p_.rotation_search_step)};
+  };
   int best_k = 0, second_k = 0;
   bool have_second = false;
   if (rotation_range > 0.0 && p_.rotation_search_step > 0.0) {
     const std::size_t stride = static_cast<std::size_t>(p_.rotation_search_stride < 1 ? 1 : p_.rotation_search_stride);
     constexpr int kMaxSteps = 64;
     const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, kMaxSteps));
-    double scores[2 * kMaxSteps + 1];  // heading start + k steps at scores[steps + k]
-    const auto heading = [&](int k) { return normalize_angle(start.theta + k * p_.rotation_search_step); };
+    double scores[2 * kMaxSteps + 1];  // turned(k) at scores[steps + k]
     scores[steps] = evaluate(map, start, stride, MatchTerms::kScore).score;
     ++evaluations;
     // Outward from the start, so that among equal scores the smallest correction wins.
     for (int k = 1; k <= steps; ++k) {
       for (const int sign : {1, -1}) {
         const int j = sign * k;
-        scores[steps + j] = evaluate(map, {start.x, start.y, heading(j)}, stride, MatchTerms::kScore).score;
+        scores[steps + j] = evaluate(map, turned(j), stride, MatchTerms::kScore).score;
         ++evaluations;
         if (scores[steps + j] > scores[steps + best_k]) best_k = j;
       }
@@ -500,13 +504,11 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
       have_second = second >= p_.second_peak_ratio * scores[steps + best_k];
     }
   }
-  const Pose2 first_start{start.x, start.y, normalize_angle(start.theta + best_k * p_.rotation_search_step)};
-  Pose2 pose = climb_and_align(map, first_start, best, evaluations);
+  Pose2 pose = climb_and_align(map, turned(best_k), best, evaluations);
   if (have_second) {
     ++second_starts_;
     MatchResult other;
-    const Pose2 second_start{start.x, start.y, normalize_angle(start.theta + second_k * p_.rotation_search_step)};
-    const Pose2 alt = climb_and_align(map, second_start, other, evaluations);
+    const Pose2 alt = climb_and_align(map, turned(second_k), other, evaluations);
     if (other.score > best.score) {
       ++second_wins_;
       best = other;
