@@ -18,10 +18,15 @@ inline constexpr std::size_t kMaxBeams = 1081;
 inline constexpr int kPatchSideLog2 = 5;  // 32 x 32 cells per patch
 inline constexpr int kPatchSide = 1 << kPatchSideLog2;
 inline constexpr int kPatchCells = kPatchSide * kPatchSide;
-// Largest map extent in patches per axis: 64 * 32 = 2048 cells = 102.4 m at 5 cm.
-inline constexpr int kMaxMapPatchesPerAxis = 64;
+// Largest map extent in patches per axis: 256 * 32 = 8192 cells = 409.6 m at 5 cm (MIT Killian
+// Court spans 234 m x 206 m). Only a bound: what a map reserves (its patch-handle table, 4 bytes
+// per patch of its extent) follows the run-time extent, so raising this costs nothing by default.
+inline constexpr int kMaxMapPatchesPerAxis = 256;
 inline constexpr int kMaxMapCellsPerAxis = kMaxMapPatchesPerAxis * kPatchSide;
-// Patches in the pool of one known-pose map (every patch of the largest extent).
+// The SLAM map's extent when the command line names none: 64 patches = 102.4 m at 5 cm.
+inline constexpr int kDefaultMapPatchesPerAxis = 64;
+// Patches in the pool of one known-pose map: every patch of a 128 x 128-patch extent (204.8 m
+// square at 5 cm). Known-pose pools are sized to their map's extent, so a larger one is refused.
 inline constexpr std::size_t kMaxPatches = 16384;
 
 // --- Particle filter (issue 3) -------------------------------------------------------------------

@@ -29,9 +29,11 @@
 
 namespace core {
 
-// Widest grid a cost map accepts: its row buffers hold one row of this many cells. The map's own
-// largest extent per axis, so any snapshot of a whole map fits.
-inline constexpr int kCostMapMaxWidth = config::kMaxMapCellsPerAxis;
+// Widest grid a cost map accepts: its row buffers hold one row of this many cells. Its own
+// constant, not the map's largest extent (core/config.hpp kMaxMapCellsPerAxis): planning grids
+// hold at most kMaxExploreCells (1024 x 1024) cells anyway, and a larger map bound must not grow
+// the planner's buffers. 2048 cells = 102.4 m at 5 cm, the default map's width.
+inline constexpr int kCostMapMaxWidth = 2048;
 // Largest Gaussian kernel radius in cells (the ring holds 2 R + 1 blurred rows). 3 sigma of
 // 0.15 m at 5 cm is 9 cells; 24 allows sigma up to 8 cells. A larger request is truncated at 24
 // cells (still normalised); blur_radius_cells() reports the radius used.

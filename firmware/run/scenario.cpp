@@ -35,6 +35,14 @@ std::string map_geometry_for(const core::GridGeometry& world, core::GridGeometry
            " cells exceeds the compile-time map extent of " + std::to_string(core::config::kMaxMapCellsPerAxis) +
            " cells per axis (core/config.hpp kMaxMapPatchesPerAxis)";
   }
+  // Known-pose pools hold every patch of the world's map (firmware/run/sim_session.cpp).
+  const std::size_t patches = static_cast<std::size_t>(map.width / core::config::kPatchSide) *
+                              static_cast<std::size_t>(map.height / core::config::kPatchSide);
+  if (patches > core::config::kMaxPatches) {
+    return "world of " + std::to_string(world.width) + " x " + std::to_string(world.height) + " cells needs " +
+           std::to_string(patches) + " map patches, more than the compile-time pool of " +
+           std::to_string(core::config::kMaxPatches) + " (core/config.hpp kMaxPatches)";
+  }
   return "";
 }
 
