@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/config.hpp"
+#include "firmware/run/map_extent.hpp"
 
 namespace firmware {
 namespace {
@@ -26,6 +27,13 @@ bool parse_u64(const std::string& s, std::uint64_t& out) {
   errno = 0;
   out = std::strtoull(s.c_str(), &end, 10);
   return errno == 0 && end == s.c_str() + s.size();
+}
+
+// A length for a message: "409.6", "1.6", "102.4".
+std::string metres(double m) {
+  std::ostringstream out;
+  out << m;
+  return out.str();
 }
 
 bool parse_list(const std::string& s, char sep, std::vector<double>& out) {
@@ -76,6 +84,21 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_double(value, o.usable_range) || o.usable_range <= 0.0 || o.usable_range > 1000.0) {
       return bad("expected metres in (0, 1000]");
     }
+  } else if (name == "map-size") {
+    double m = 0.0;
+    if (!parse_double(value, m) || m <= 0.0) return bad("expected the map's side in metres, > 0");
+    if (!map_patches_for(m)) {
+      return "--map-size " + value + " exceeds the compile-time map extent of " + metres(kMaxMapSizeM) +
+             " m (core/config.hpp kMaxMapPatchesPerAxis = " + std::to_string(core::config::kMaxMapPatchesPerAxis) +
+             " patches of " + metres(kPatchSizeM) + " m)";
+    }
+    o.map_size_m = m;
+  } else if (name == "map-centre") {
+    std::vector<double> v;
+    if (!parse_list(value, ',', v) || v.size() != 2 || std::abs(v[0]) > 1e6 || std::abs(v[1]) > 1e6) {
+      return bad("expected x,y in metres (map frame)");
+    }
+    o.map_centre = std::make_pair(v[0], v[1]);
   } else if (name == "duration") {
     double d = 0.0;
     if (!parse_double(value, d) || d <= 0.0 || d > 1e6) return bad("expected seconds in (0, 1e6]");
@@ -246,6 +269,12 @@ std::string parse_options(int argc, const char* const* argv, Options& out) {
   } else if (!o.help && is_laser_device(o.laser)) {
     return "--laser " + o.laser + ": device strings need --hal linux (the simulator takes sick or hokuyo)";
   }
+  // The simulator maps in its world's grid, and so does --hal linux with --world.
+  const bool world_map = o.hal == HalKind::kSim || (o.hal == HalKind::kLinux && o.world_given);
+  if (!o.help && world_map && (o.map_size_m || o.map_centre)) {
+    return std::string("--map-size / --map-centre: the map extent comes from the world's image with ") +
+           (o.hal == HalKind::kSim ? "--hal sim" : "--world") + " (they apply to --hal replay and --hal linux)";
+  }
   out = o;
   return "";
 }
@@ -304,6 +333,11 @@ Run:
   --particles N            particles for SLAM (default 30; at most the compile-time capacity)
   --usable-range M         beams longer than M metres are used only to clear free space, neither
                            matched nor marked as obstacles (default 30; GMapping's maxUrange)
+  --map-size M             side in metres of the square map (--hal replay, --hal linux without
+                           --world; default 102.4), rounded up to whole 1.6 m patches; at most
+                           409.6 for SLAM (each particle reserves 8 bytes per patch of it) and
+                           204.8 for known-pose mapping (docs/memory.md)
+  --map-centre X,Y         the map's centre in the map frame (default: the start pose)
   --out DIR                output folder (default: out); created if missing
   --config FILE            'name = value' lines with any of these options; flags override it
 Exploration (--mode explore; docs/exploration.md):

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/math/pose2.hpp"
@@ -28,6 +29,11 @@ struct Options {
   std::uint64_t seed = 1;
   int particles = 30;
   double usable_range = 30.0;  // m: beams longer than this are not matched nor marked as hits
+  // --hal replay and --hal linux without --world (the simulator's world fixes its map): the
+  // side of the square map in metres (default firmware::kDefaultMapSizeM, rounded up to whole
+  // patches) and its centre in the map frame (default: the start pose).
+  std::optional<double> map_size_m;
+  std::optional<std::pair<double, double>> map_centre;
   std::optional<double> duration_s;  // default: 300 s simulated; the whole log in replay
   std::optional<core::Pose2> start;
   std::string laser = "sick";         // sim: sick | hokuyo; linux: scip:PATH[@BAUD] | sick:PATH[@BAUD]

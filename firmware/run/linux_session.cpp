@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "firmware/run/known_pose_pool.hpp"
 #include "firmware/run/slam_setup.hpp"
 #include "firmware/run/task_plan.hpp"
 
@@ -92,9 +93,8 @@ std::string LinuxSession::init(const Options& o, core::Arena& arena) {
     cc.slam.map_geometry = cc.map_geometry;
   }
   cc.beams.usable_range = o.usable_range;
-  cc.patch_pool_size = static_cast<std::size_t>(cc.map_geometry.width / core::config::kPatchSide) *
-                       static_cast<std::size_t>(cc.map_geometry.height / core::config::kPatchSide);
   cc.estimator = o.mode == Mode::kSlam ? core::Estimator::kRbpfSlam : core::Estimator::kKnownPoses;
+  if (std::string err = known_pose_pool(o, cc); !err.empty()) return err;
   const core::Devices devices{&base_.odometry(), &scan_tap_, &base_.drive(), estop_, &led_tap_, nullptr};
   const std::span<const core::Waypoint> route = o.world_given ? std::span<const core::Waypoint>(scenario_.tour)
                                                               : std::span<const core::Waypoint>();

@@ -1,5 +1,6 @@
 #include "firmware/run/replay_session.hpp"
 
+#include "firmware/run/known_pose_pool.hpp"
 #include "firmware/run/slam_setup.hpp"
 #include "firmware/run/task_plan.hpp"
 
@@ -21,9 +22,7 @@ std::string ReplaySession::init(const Options& o, core::Arena& arena) {
   cc.slam = slam_params(o, core::Pose2{}, o.usable_range);
   cc.map_geometry = cc.slam.map_geometry;
   cc.beams.usable_range = o.usable_range;
-  // One known-pose map: a patch for every patch of its extent suffices.
-  cc.patch_pool_size = static_cast<std::size_t>(cc.map_geometry.width / core::config::kPatchSide) *
-                       static_cast<std::size_t>(cc.map_geometry.height / core::config::kPatchSide);
+  if (std::string err = known_pose_pool(o, cc); !err.empty()) return err;
   // A log has gaps (the robot stood still, the logger paused): no stop causes from silence.
   cc.odometry_timeout = cc.laser_timeout = hal::kUsPerSecond * 3600;
   const core::Devices devices{&hal_.odometry(), &hal_.laser(), &drive_, &estop_, nullptr, nullptr};

@@ -6,9 +6,16 @@
 
 namespace firmware {
 
-// The default SLAM map: 100 m x 100 m (kMaxMapCellsPerAxis cells rounded to 64 patches at 5 cm is
-// 102.4 m) centred on the start pose; the default trajectory-node pool; the default patch pool,
-// raised to 350 patches per particle (capped at kMaxSlamPatches) for large filters.
+// The SLAM map: a square of --map-size metres (default 102.4 m: 64 patches at 5 cm) centred on
+// --map-centre or else the start pose (firmware/run/map_extent.hpp); an invalid size gives an
+// empty geometry, which Rbpf::init refuses. The default trajectory-node pool; the patch pool:
+// the default 15000, 500 per particle for large filters, capped at kMaxSlamPatches and at what
+// the arena holds beside the particles' patch-handle tables (a large map at many particles).
 core::RbpfParams slam_params(const Options& options, const core::Pose2& start, double usable_range);
+
+// Arena bytes kept for every SLAM carve except the patch pool and the patch-handle tables:
+// trajectory nodes 2.75 MiB, matcher cache 0.2 MiB, task table 0.6 MiB, Rbpf's scratch (one byte
+// per patch of the map: 64 KiB at 409.6 m): 3.7 MiB at the defaults, 3.8 MiB at most.
+inline constexpr std::size_t kSlamArenaReserveBytes = std::size_t{5} << 20;
 
 }  // namespace firmware

@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range"}) {
+                           "--scan-times", "--usable-range", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -53,6 +53,17 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--hal replay", "needs --log"},
       {"--hal replay --log /nonexistent.clf", "nonexistent.clf"},
       {"--usable-range 0", "--usable-range"},
+      {"--hal replay --log x.clf --map-size -5", "--map-size: expected the map's side in metres, > 0"},
+      {"--hal replay --log x.clf --map-size 0", "--map-size: expected"},
+      {"--hal replay --log x.clf --map-size nan", "--map-size: expected"},
+      {"--hal replay --log x.clf --map-size inf", "--map-size: expected"},
+      {"--hal replay --log x.clf --map-size 12m", "--map-size: expected"},
+      {"--hal replay --log x.clf --map-size 409.7", "exceeds the compile-time map extent of 409.6 m"},
+      {"--hal replay --log x.clf --map-size 1e9", "kMaxMapPatchesPerAxis = 256"},
+      {"--hal replay --log x.clf --map-centre 3", "--map-centre: expected x,y"},
+      {"--hal replay --log x.clf --map-centre 1,nan", "--map-centre: expected x,y"},
+      {"--map-size 200", "the map extent comes from the world's image with --hal sim"},
+      {"--mode explore --map-centre 1,2", "the map extent comes from the world's image"},
       {"stray", "unexpected argument"},
   };
   for (const Case& c : cases) {
@@ -87,4 +98,13 @@ TEST_CASE("a config file sets options and the command line overrides it", "[cli]
   const std::string summary = test_support::read_file(dir + "/summary.json");
   CHECK(summary.find("\"seed\": 4") != std::string::npos);
   CHECK(summary.find("corridor") != std::string::npos);
+}
+
+TEST_CASE("--map-size: a known-pose replay map larger than its pool is a start-up error", "[cli]") {
+  // Known-pose pools hold every patch of the extent: 300 m is 188 x 188 patches > kMaxPatches.
+  const std::string log = std::string(ONBOARD_SHARED_DATA) + "/intel/intel-raw-odometry.clf";
+  const auto r = run_onboard("--hal replay --log " + log + " --mode map --map-size 300 --no-progress --out " +
+                             test_support::temp_dir("mapsize-known"));
+  CHECK(r.status == 2);
+  CHECK(r.output.find("exceeds the pool capacity of 16384") != std::string::npos);
 }

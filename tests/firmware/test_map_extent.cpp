@@ -1,0 +1,101 @@
+// The SLAM map's run-time extent (--map-size, --map-centre): rounding to whole patches, the
+// geometry around the start, the default left as it was, and the patch pool kept inside the arena.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "core/config.hpp"
+#include "firmware/run/map_extent.hpp"
+#include "firmware/run/slam_setup.hpp"
+
+namespace {
+
+bool inside(const core::GridGeometry& g, double x, double y) { return g.contains(g.cell_of(x, y)); }
+
+// Bytes the SLAM carves for its pool and its particles' two patch-handle tables.
+std::size_t pool_and_tables(const core::RbpfParams& p) {
+  const std::size_t per_patch = sizeof(core::SlamCell) * core::config::kPatchCells + 2 * sizeof(std::uint32_t) + 1;
+  const std::size_t map_patches = static_cast<std::size_t>(p.map_geometry.width / core::config::kPatchSide) *
+                                  static_cast<std::size_t>(p.map_geometry.height / core::config::kPatchSide);
+  return p.patch_pool_size * per_patch + 2 * p.particles * map_patches * sizeof(core::PatchHandle);
+}
+
+}  // namespace
+
+TEST_CASE("map sizes round up to whole patches; absurd ones are refused", "[map_extent]") {
+  CHECK(firmware::map_patches_for(102.4) == 64);  // exact multiples stay exact
+  CHECK(firmware::map_patches_for(409.6) == core::config::kMaxMapPatchesPerAxis);
+  CHECK(firmware::map_patches_for(300.0) == 188);  // 187.5 patches -> 188 (300.8 m)
+  CHECK(firmware::map_patches_for(100.0) == 63);
+  CHECK(firmware::map_patches_for(1.6) == 1);
+  CHECK(firmware::map_patches_for(0.01) == 1);
+  CHECK_FALSE(firmware::map_patches_for(409.7));
+  CHECK_FALSE(firmware::map_patches_for(0.0));
+  CHECK_FALSE(firmware::map_patches_for(-5.0));
+  CHECK_FALSE(firmware::map_patches_for(std::numeric_limits<double>::quiet_NaN()));
+  CHECK_FALSE(firmware::map_patches_for(std::numeric_limits<double>::infinity()));
+}
+
+TEST_CASE("the default SLAM map is unchanged: 2048 cells around the start, the default pool", "[map_extent]") {
+  firmware::Options o;
+  const core::Pose2 start{3.0, -2.0, 0.5};
+  const core::RbpfParams p = firmware::slam_params(o, start, 30.0);
+  CHECK(p.map_geometry.width == 2048);
+  CHECK(p.map_geometry.height == 2048);
+  CHECK(p.map_geometry.resolution == 0.05);
+  // The expression the geometry was built with before the extent became an option.
+  CHECK(p.map_geometry.origin_x == start.x - 2048 * 0.05 / 2.0);
+  CHECK(p.map_geometry.origin_y == start.y - 2048 * 0.05 / 2.0);
+  CHECK(p.patch_pool_size == core::RbpfParams{}.patch_pool_size);
+  CHECK_FALSE(inside(p.map_geometry, start.x - 60.0, start.y));
+  o.particles = 80;
+  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
+  o.particles = static_cast<int>(core::config::kMaxParticles);
+  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
+}
+
+TEST_CASE("--map-size centres a larger map on the start; a pose 60 m away lands inside", "[map_extent]") {
+  firmware::Options o;
+  o.map_size_m = 300.0;
+  const core::Pose2 start{3.0, -2.0, 0.5};
+  const core::RbpfParams p = firmware::slam_params(o, start, 30.0);
+  CHECK(p.map_geometry.width == 188 * core::config::kPatchSide);
+  CHECK(p.map_geometry.height == p.map_geometry.width);
+  CHECK(p.map_geometry.origin_x + p.map_geometry.extent_x() / 2.0 == Approx(start.x));
+  CHECK(p.map_geometry.origin_y + p.map_geometry.extent_y() / 2.0 == Approx(start.y));
+  for (const auto& [dx, dy] : {std::pair{60.0, 0.0}, {-60.0, 0.0}, {0.0, 60.0}, {0.0, -60.0}, {-140.0, 140.0}}) {
+    INFO(dx << ", " << dy);
+    CHECK(inside(p.map_geometry, start.x + dx, start.y + dy));
+  }
+  CHECK_FALSE(inside(p.map_geometry, start.x + 151.0, start.y));
+  // 500 per particle plus a quarter of the patches beyond the default extent's 4096.
+  CHECK(p.patch_pool_size == 15000 + (188 * 188 - 4096) / 4);
+
+  o.map_centre = std::make_pair(-96.0, 38.0);
+  const core::RbpfParams q = firmware::slam_params(o, start, 30.0);
+  CHECK(q.map_geometry.origin_x + q.map_geometry.extent_x() / 2.0 == Approx(-96.0));
+  CHECK(q.map_geometry.origin_y + q.map_geometry.extent_y() / 2.0 == Approx(38.0));
+  CHECK(inside(q.map_geometry, -213.7, 141.1));  // MIT Killian's far corners, start frame
+  CHECK(inside(q.map_geometry, 20.5, -65.0));
+}
+
+TEST_CASE("a large map at many particles shrinks the pool to what the arena holds", "[map_extent]") {
+  firmware::Options o;
+  o.map_size_m = 300.0;
+  o.particles = 80;
+  const core::RbpfParams p = firmware::slam_params(o, {}, 30.0);
+  CHECK(p.patch_pool_size < core::config::kMaxSlamPatches);
+  CHECK(p.patch_pool_size > 30000);
+  CHECK(pool_and_tables(p) + firmware::kSlamArenaReserveBytes <= core::config::kArenaBytes);
+  // The largest map at the most particles: 64 MiB of tables, the pool gets the rest.
+  o.map_size_m = firmware::kMaxMapSizeM;
+  o.particles = static_cast<int>(core::config::kMaxParticles);
+  const core::RbpfParams q = firmware::slam_params(o, {}, 30.0);
+  CHECK(q.patch_pool_size > 20000);
+  CHECK(pool_and_tables(q) + firmware::kSlamArenaReserveBytes <= core::config::kArenaBytes);
+  // An invalid size (the command line refuses it first) gives an empty map, never a wrong one.
+  o.map_size_m = -1.0;
+  o.particles = 30;
+  CHECK(firmware::slam_params(o, {}, 30.0).map_geometry.width == 0);
+}
