@@ -10,7 +10,9 @@ runs (pinned to one core with taskset when available) and tools/eval/kummerle_ev
 trajectory.txt, and the noisy odometry alone, against those relations. Prints a Markdown table.
 
   tools/bench_perturb.py --build build [--datasets aces,fhw,fr079,killian] [--seeds 3]
-                         [--particles 30] [--killian-particles 30,80] [--alpha A1,A2,A3,A4]
+                         [--particles 30] [--killian-particles 30,80] [--alpha A1,A2,A3,A4] [--cpu N]
+
+Killian runs on a 272 m map (MAP_EXTENT below); the other logs on the default 102.4 m one.
 
 --alpha is passed to perturb_log (its default 0.05,0.005,0.01,0.005 is about twice as harsh per
 scan step as Intel's real odometry; 0.0125,0.002,0.005,0.002 matches it: docs/benchmarks/slam.md).
@@ -34,6 +36,13 @@ LOGS = {
 }
 # Logs whose stamps are corrupt upstream get synthetic ones (perturb_log --retime, seconds per scan).
 RETIME = {"killian": "0.2"}
+# Logs larger than the default 102.4 m map get their own extent (onboard --map-size, --map-centre).
+# Killian's reference trajectory, in the frame of its first pose (the SLAM map frame), spans
+# x -213.7 .. 20.5 m and y -65.0 .. 141.1 m: a 272 m square (170 patches) on the centre of that
+# box (-96, 38) leaves 18 m or more on every side (33 m along y). Not larger: at 80 particles every
+# patch-handle table costs pool patches (firmware/run/slam_setup.cpp). The other logs fit the
+# default map.
+MAP_EXTENT = {"killian": ["--map-size", "272", "--map-centre", "-96,38"]}
 
 
 def run(cmd):
@@ -54,6 +63,7 @@ def main():
     ap.add_argument("--particles", default="30")
     ap.add_argument("--killian-particles", default="30,80")
     ap.add_argument("--alpha", help="odometry noise of perturb_log (default: perturb_log's)")
+    ap.add_argument("--cpu", default="0", help="core the SLAM runs are pinned to with taskset (default 0)")
     args = ap.parse_args()
     onboard = os.path.join(args.build, "firmware/onboard")
     perturb = os.path.join(args.build, "tools/eval/perturb_log")
@@ -62,7 +72,7 @@ def main():
             print(f"bench_perturb: no executable at {exe}", file=sys.stderr)
             return 2
     tmp = tempfile.mkdtemp(prefix="bench-perturb-")
-    pin = ["taskset", "-c", "0"] if shutil.which("taskset") else []
+    pin = ["taskset", "-c", args.cpu] if shutil.which("taskset") else []
     print("| dataset | scans | particles | seed | odometry only: trans. err. m | SLAM trans. err. m (mean +/- std) | "
           "SLAM rot. err. deg | SLAM max trans. err. m | relations used | updates | refused | mean ms/update | "
           "p99 ms | reserved MiB | allocations after init |")
@@ -82,7 +92,7 @@ def main():
             for n in [int(x) for x in counts.split(",")]:
                 out = os.path.join(tmp, f"{name}-{seed}-{n}")
                 run(pin + [onboard, "--hal", "replay", "--log", noisy, "--mode", "slam", "--particles", str(n),
-                           "--seed", str(seed), "--no-progress", "--out", out])
+                           "--seed", str(seed), "--no-progress", "--out", out] + MAP_EXTENT.get(name, []))
                 s = json.load(open(os.path.join(out, "summary.json")))
                 est = next(t for t in s["tasks"] if t["name"] == "estimate")
                 r = score(args.build, os.path.join(out, "trajectory.txt"), rel)
