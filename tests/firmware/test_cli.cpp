@@ -100,7 +100,7 @@ TEST_CASE("a config file sets options and the command line overrides it", "[cli]
   CHECK(summary.find("corridor") != std::string::npos);
 }
 
-TEST_CASE("--map-size: a known-pose replay map larger than its pool is a start-up error", "[cli]") {
+TEST_CASE("a known-pose replay map (--map-size) larger than its pool is a start-up error", "[cli]") {
   // Known-pose pools hold every patch of the extent: 300 m is 188 x 188 patches > kMaxPatches.
   const std::string log = std::string(ONBOARD_SHARED_DATA) + "/intel/intel-raw-odometry.clf";
   const auto r = run_onboard("--hal replay --log " + log + " --mode map --map-size 300 --no-progress --out " +

@@ -23,7 +23,7 @@ std::size_t pool_and_tables(const core::RbpfParams& p) {
 
 }  // namespace
 
-TEST_CASE("map sizes round up to whole patches; absurd ones are refused", "[map_extent]") {
+TEST_CASE("map sizes round up to whole patches, absurd ones are refused", "[map_extent]") {
   CHECK(firmware::map_patches_for(102.4) == 64);  // exact multiples stay exact
   CHECK(firmware::map_patches_for(409.6) == core::config::kMaxMapPatchesPerAxis);
   CHECK(firmware::map_patches_for(300.0) == 188);  // 187.5 patches -> 188 (300.8 m)
@@ -55,7 +55,7 @@ TEST_CASE("the default SLAM map is unchanged: 2048 cells around the start, the d
   CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
 }
 
-TEST_CASE("--map-size centres a larger map on the start; a pose 60 m away lands inside", "[map_extent]") {
+TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away lands inside", "[map_extent]") {
   firmware::Options o;
   o.map_size_m = 300.0;
   const core::Pose2 start{3.0, -2.0, 0.5};
