@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "firmware/run/known_pose_pool.hpp"
+#include "firmware/run/map_extent.hpp"
 #include "firmware/run/slam_setup.hpp"
 #include "firmware/run/task_plan.hpp"
 
@@ -95,6 +96,7 @@ std::string LinuxSession::init(const Options& o, core::Arena& arena) {
   cc.beams.usable_range = o.usable_range;
   cc.estimator = o.mode == Mode::kSlam ? core::Estimator::kRbpfSlam : core::Estimator::kKnownPoses;
   if (std::string err = known_pose_pool(o, cc); !err.empty()) return err;
+  if (std::string err = start_outside_map(cc.map_geometry, start); !err.empty()) return err;
   const core::Devices devices{&base_.odometry(), &scan_tap_, &base_.drive(), estop_, &led_tap_, nullptr};
   const std::span<const core::Waypoint> route = o.world_given ? std::span<const core::Waypoint>(scenario_.tour)
                                                               : std::span<const core::Waypoint>();

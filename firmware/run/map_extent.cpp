@@ -18,4 +18,10 @@ core::GridGeometry square_map(double centre_x, double centre_y, int patches) {
   return {centre_x - half, centre_y - half, kMapResolution, cells, cells};
 }
 
+std::string start_outside_map(const core::GridGeometry& map, const core::Pose2& start) {
+  if (map.contains(map.cell_of(start.x, start.y))) return "";
+  return "the start pose (" + std::to_string(start.x) + ", " + std::to_string(start.y) +
+         ") lies outside the map (--map-size / --map-centre)";
+}
+
 }  // namespace firmware

@@ -5,6 +5,7 @@
 // each particle reserves a patch-handle table of the extent's patches (4 bytes each, two per
 // particle), so a larger map costs table memory, never a larger default.
 #include <optional>
+#include <string>
 
 #include "core/config.hpp"
 #include "core/grid/grid_geometry.hpp"
@@ -24,5 +25,9 @@ std::optional<int> map_patches_for(double metres);
 
 // The square map of `patches` per axis centred on (centre_x, centre_y), in the map frame.
 core::GridGeometry square_map(double centre_x, double centre_y, int patches);
+
+// "" when the start pose lies inside the map, else the start-up error to print (a --map-centre
+// that leaves the start outside would map nothing).
+std::string start_outside_map(const core::GridGeometry& map, const core::Pose2& start);
 
 }  // namespace firmware

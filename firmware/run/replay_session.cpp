@@ -1,6 +1,7 @@
 #include "firmware/run/replay_session.hpp"
 
 #include "firmware/run/known_pose_pool.hpp"
+#include "firmware/run/map_extent.hpp"
 #include "firmware/run/slam_setup.hpp"
 #include "firmware/run/task_plan.hpp"
 
@@ -23,6 +24,7 @@ std::string ReplaySession::init(const Options& o, core::Arena& arena) {
   cc.map_geometry = cc.slam.map_geometry;
   cc.beams.usable_range = o.usable_range;
   if (std::string err = known_pose_pool(o, cc); !err.empty()) return err;
+  if (std::string err = start_outside_map(cc.map_geometry, core::Pose2{}); !err.empty()) return err;
   // A log has gaps (the robot stood still, the logger paused): no stop causes from silence.
   cc.odometry_timeout = cc.laser_timeout = hal::kUsPerSecond * 3600;
   const core::Devices devices{&hal_.odometry(), &hal_.laser(), &drive_, &estop_, nullptr, nullptr};

@@ -100,11 +100,16 @@ TEST_CASE("a config file sets options and the command line overrides it", "[cli]
   CHECK(summary.find("corridor") != std::string::npos);
 }
 
-TEST_CASE("a known-pose replay map (--map-size) larger than its pool is a start-up error", "[cli]") {
+TEST_CASE("map extent start-up errors: a known-pose map over its pool and a start off the map", "[cli]") {
   // Known-pose pools hold every patch of the extent: 300 m is 188 x 188 patches > kMaxPatches.
   const std::string log = std::string(ONBOARD_SHARED_DATA) + "/intel/intel-raw-odometry.clf";
   const auto r = run_onboard("--hal replay --log " + log + " --mode map --map-size 300 --no-progress --out " +
                              test_support::temp_dir("mapsize-known"));
   CHECK(r.status == 2);
   CHECK(r.output.find("exceeds the pool capacity of 16384") != std::string::npos);
+  // A centre that leaves the start (the log's first pose, the map frame's origin) off the map.
+  const auto off = run_onboard("--hal replay --log " + log + " --mode slam --map-size 20 --map-centre 15,0 --out " +
+                               test_support::temp_dir("mapsize-off"));
+  CHECK(off.status == 2);
+  CHECK(off.output.find("lies outside the map") != std::string::npos);
 }
