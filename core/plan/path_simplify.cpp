@@ -1,38 +1,20 @@
 #include "core/plan/path_simplify.hpp"
 
-#include <cstdlib>
+#include "core/plan/supercover.hpp"
 
 namespace core {
 
 bool line_of_sight(const CostMap& map, int a, int b) {
   const int w = map.width();
   if (w <= 0 || !map.passable(a) || !map.passable(b)) return false;
-  int x = a % w;
-  int y = a / w;
-  const int nx = std::abs(b % w - x);
-  const int ny = std::abs(b / w - y);
-  const int sx = b % w > x ? 1 : -1;
-  const int sy = b / w > y ? 1 : -1;
-  // Walk cell to cell; the sign of `decision` tells whether the segment leaves the current cell
-  // through a vertical side (< 0), a horizontal side (> 0) or exactly through the corner (== 0).
-  for (int ix = 0, iy = 0; ix < nx || iy < ny;) {
-    const long long decision = static_cast<long long>(1 + 2 * ix) * ny - static_cast<long long>(1 + 2 * iy) * nx;
-    if (decision == 0) {
-      if (!map.passable(y * w + x + sx) || !map.passable((y + sy) * w + x)) return false;
-      x += sx;
-      y += sy;
-      ++ix;
-      ++iy;
-    } else if (decision < 0) {
-      x += sx;
-      ++ix;
-    } else {
-      y += sy;
-      ++iy;
-    }
-    if (!map.passable(y * w + x)) return false;
-  }
-  return true;
+  return supercover_walk(w, a, b, [&](int i) { return map.passable(i); });
+}
+
+bool clear_view(const CostMap& map, int a, int b) {
+  const int w = map.width();
+  const auto no_obstacle = [&](int i) { return map.obstacle_distance(i) > 0.0f; };
+  if (w <= 0 || !no_obstacle(a)) return false;
+  return supercover_walk(w, a, b, no_obstacle);
 }
 
 std::size_t simplify_path(std::span<const int> path, const CostMap& map, std::span<int> out) {

@@ -15,6 +15,10 @@ namespace core {
 // exactly through, so a diagonal never slips between two blocked cells.
 bool line_of_sight(const CostMap& map, int a, int b);
 
+// True if no cell the same segment touches (a and b included) is an obstacle of the cost map:
+// a laser at a's centre could see b's. Unknown and inflated cells do not block the view.
+bool clear_view(const CostMap& map, int a, int b);
+
 // Greedy simplification: keeps path[0], then repeatedly the farthest following cell that the last
 // kept cell still sees (line_of_sight), and always the last cell, so consecutive kept cells see
 // each other (or are consecutive path cells: two path cells without line of sight are both kept).

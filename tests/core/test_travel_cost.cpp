@@ -306,6 +306,31 @@ TEST_CASE("line of sight: blocked by obstacles, never through a corner between t
   CHECK_FALSE(core::line_of_sight(f.map, c(3, 1), c(3, 1)));
 }
 
+TEST_CASE("clear view: only obstacles block it, not the inflated ring or unknown cells", "[plan][explore]") {
+  Fixture f;
+  // A wall at x = 4 with unknown space beyond it, and an unknown pocket in the free room.
+  const Picture p = picture({
+      "....#???",
+      "....#???",
+      "..?.#???",
+      "....#???",
+      "........",
+  });
+  core::CostParams params = raw_costs();
+  params.robot_radius = 0.15;  // cells within 1.5 cells of the wall are impassable: x = 3
+  REQUIRE(f.map.build(p.grid(0.1), params) == core::Status::kOk);
+  const int w = 8;
+  auto c = [&](int x, int y) { return y * w + x; };
+  CHECK_FALSE(f.map.passable(c(3, 1)));
+  CHECK(core::clear_view(f.map, c(0, 1), c(3, 1)));   // into the inflated ring
+  CHECK(core::clear_view(f.map, c(0, 2), c(3, 2)));   // across the unknown pocket
+  CHECK_FALSE(core::clear_view(f.map, c(0, 1), c(5, 1)));  // through the wall
+  CHECK_FALSE(core::clear_view(f.map, c(0, 0), c(4, 0)));  // onto the wall
+  CHECK(core::clear_view(f.map, c(0, 4), c(7, 4)));   // past the wall's end
+  CHECK_FALSE(core::clear_view(f.map, c(4, 3), c(4, 3)));
+  CHECK_FALSE(core::line_of_sight(f.map, c(0, 1), c(3, 1)));  // the robot could not drive it
+}
+
 TEST_CASE("simplify_path keeps the ends and line of sight between consecutive kept cells", "[plan]") {
   Fixture f;
   // An L-shaped corridor: the simplified path needs the corner and little else.
