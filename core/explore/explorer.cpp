@@ -1,5 +1,6 @@
 #include "core/explore/explorer.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace core {
@@ -17,7 +18,9 @@ Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreP
   if (cells > config::kMaxExploreCells) return Status::kCapacityExceeded;
   if (params.count_n < 1 || params.count_n > 255 || !(params.entropy_threshold > 0.0) ||
       params.rows_per_step < 1 || params.expansions_per_step < 1 || params.gains_per_step < 1 ||
-      params.stall_period <= 0 || !(params.candidate_spacing > 0.0) || !(params.blacklist_radius >= 0.0)) {
+      params.stall_period <= 0 || !(params.candidate_spacing > 0.0) || !(params.blacklist_radius >= 0.0) ||
+      !(params.coverage_range > 0.0) || !(params.look_range >= 0.0) || params.settle_looks < 1 ||
+      params.settle_looks > 255) {
     return Status::kInvalidArgument;
   }
   params_ = params;
@@ -32,6 +35,9 @@ Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreP
   const std::size_t plan_cells = static_cast<std::size_t>(plan_.width) * static_cast<std::size_t>(plan_.height);
   occupancy_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
   explored_cells_ = arena.carve<std::uint8_t>(plan_cells, "explore_snapshot");
+  looks_ = arena.carve<std::uint8_t>(plan_cells, "frontiers");
+  if (looks_.empty()) return Status::kCapacityExceeded;
+  std::fill(looks_.begin(), looks_.end(), std::uint8_t{0});
   const std::size_t block_rows = static_cast<std::size_t>(geometry.width) * static_cast<std::size_t>(f);
   row_observations_ = arena.carve<std::uint8_t>(block_rows, "explore_snapshot");
   row_entropy_ = arena.carve<float>(block_rows, "explore_snapshot");
@@ -50,8 +56,18 @@ Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreP
 }
 
 void Explorer::integrate(const hal::LaserScan& scan, const Pose2& pose, const BeamModelParams& beams) {
-  coverage_.integrate(scan, pose, beams);
+  // A far endpoint placed with a slightly wrong heading lands beside its wall, and the beam
+  // before it crosses the wall: cut where that error stays small (coverage_range).
+  BeamModelParams b = beams;
+  if (b.usable_range > params_.coverage_range) b.usable_range = params_.coverage_range;
+  if (b.max_clear_range > params_.coverage_range) b.max_clear_range = params_.coverage_range;
+  coverage_.integrate(scan, pose, b);
   have_scan_ = true;
+  sensor_ = compose(pose, beams.laser_mount);
+  if (scan.beam_count > 0) {
+    fov_min_ = static_cast<double>(scan.angle_min);
+    fov_max_ = fov_min_ + static_cast<double>(scan.angle_increment) * static_cast<double>(scan.beam_count - 1);
+  }
 }
 
 double Explorer::cell_x(int index) const { return plan_.cell_center_x(index % plan_.width); }
@@ -76,6 +92,12 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
         // The robot stood on the target and saw what can be seen from there: never again. (A
         // truncated path ends short of its target, which stays a candidate.)
         if (!path_truncated_) blacklist(target_.x, target_.y);
+        look_pending_ = true;
+        look_sensor_ = sensor_;
+        // Only a frontier cell viewed from another cell (the robot cannot stand on it) can be
+        // settled: one the robot stood on but still sees unknown beside it is behind the laser
+        // or under the robot, and the blacklist already keeps the robot from standing there again.
+        looked_frontier_ = target_cell_ != target_frontier_ ? target_frontier_ : -1;
         start_decision();
       } else if (blocked) {
         ++stats_.blocked_replans;
@@ -132,6 +154,9 @@ void Explorer::run_phase(const Pose2& pose) {
       stats_.last_frontier_cells = frontiers_.cells().size();
       stats_.last_frontier_regions = frontiers_.regions().size();
       stats_.frontier_cells_dropped += frontiers_.dropped_cells();
+      if (look_pending_) settle_after_arrival();
+      stats_.settled_frontier_cells = 0;
+      for (const int c : frontiers_.cells()) stats_.settled_frontier_cells += settled(c) ? 1u : 0u;
       const CellIndex start = plan_.cell_of(pose.x, pose.y);
       const int start_index = plan_.contains(start) ? start.y * plan_.width + start.x : -1;
       // A robot inside the inflated ring plans from the nearest passable cell (TravelCost::begin).
@@ -172,9 +197,12 @@ bool Explorer::certain(int observations, double entropy) const {
 }
 
 // A planning cell summarises its block of coverage cells conservatively: occupancy is the
-// highest mean coverage among the observed cells (unknown if none is observed); for the
-// frontiers, the block is explored as soon as one of its cells is, with the highest coverage
-// among the explored ones, so a wall seen from one side does not turn into a frontier.
+// highest mean coverage among the observed cells (unknown if none is observed). For the
+// frontiers, the block is explored as soon as one of its cells is, so a wall seen from one side
+// (its far cells never observed) does not turn into a frontier, and it then holds the same
+// occupancy: a block with a certain free cell beside observed occupied ones is not free. (With
+// SLAM a misplaced scan crosses a wall's surface and leaves certain free cells in its blocks;
+// counting the certain cells alone made those blocks free frontier cells inside the wall.)
 void Explorer::snapshot_rows() {
   const GridGeometry& g = coverage_.geometry();
   const int f = params_.plan_block;
@@ -194,7 +222,8 @@ void Explorer::snapshot_rows() {
                          row_mean_.data() + o);
     }
     for (int px = 0; px < plan_.width; ++px) {
-      double seen_max = -1.0, certain_max = -1.0;
+      double seen_max = -1.0;
+      bool any_certain = false;
       for (int r = 0; r < rows; ++r) {
         const std::size_t o = static_cast<std::size_t>(r) * gw;
         for (int x = px * f; x < (px + 1) * f && x < g.width; ++x) {
@@ -209,12 +238,12 @@ void Explorer::snapshot_rows() {
           snapshot_entropy_ += h;
           if (h < threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
           if (p > seen_max) seen_max = p;
-          if (certain(n, h) && p > certain_max) certain_max = p;
+          any_certain = any_certain || certain(n, h);
         }
       }
       const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(plan_.width) + static_cast<std::size_t>(px);
       occupancy_cells_[i] = seen_max < 0.0 ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(seen_max * 200.0));
-      explored_cells_[i] = certain_max < 0.0 ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(certain_max * 200.0));
+      explored_cells_[i] = any_certain ? occupancy_cells_[i] : kPlanUnknown;
     }
   }
   snapshot_row_ = end;
@@ -264,7 +293,10 @@ int Explorer::reachable_viewpoint_near(int cell) const {
       const int i = y * plan_.width + x;
       if (!travel_.reachable(i)) continue;
       const float v = travel_.value(i);
-      if (best < 0 || v < best_value) {
+      // Only a cell that can see the frontier cell: without the check, a frontier behind a
+      // wall (with SLAM, free cells outside the building where a misplaced scan passed the
+      // wall) drew the robot to the wall's near side again and again.
+      if ((best < 0 || v < best_value) && clear_view(cost_map_, i, cell)) {
         best = i;
         best_value = v;
       }
@@ -299,7 +331,7 @@ int Explorer::cheapest_cell(const FrontierRegion& r, bool skip_blacklisted) cons
   int best = -1;
   for (int k = r.first; k < r.first + r.count; ++k) {
     const int c = cells[static_cast<std::size_t>(k)];
-    if (!travel_.reachable(c) || (skip_blacklisted && blacklisted(cell_x(c), cell_y(c)))) continue;
+    if (settled(c) || !travel_.reachable(c) || (skip_blacklisted && blacklisted(cell_x(c), cell_y(c)))) continue;
     if (best < 0 || travel_.value(c) < travel_.value(best)) best = c;
   }
   return best;
@@ -313,7 +345,8 @@ void Explorer::collect_candidates(const Pose2& pose) {
     // The closest strategies need one candidate per region: its cheapest reachable cell.
     for (const FrontierRegion& r : regions) {
       const int best = cheapest_cell(r, /*skip_blacklisted=*/true);
-      (void)add_candidate(best >= 0 ? best : r.representative, pose);
+      const int cell = best >= 0 ? best : r.representative;
+      if (!settled(cell)) (void)add_candidate(cell, pose);
     }
     stats_.last_candidates = candidates_.size();
     return;
@@ -334,7 +367,8 @@ void Explorer::collect_candidates(const Pose2& pose) {
     // Start half a stride in, so a short region is represented by its middle.
     const int offset = r.count > stride ? stride / 2 : r.count / 2;
     for (int k = r.first + offset; k < r.first + r.count; k += stride) {
-      (void)add_candidate(cells[static_cast<std::size_t>(k)], pose);
+      const int cell = cells[static_cast<std::size_t>(k)];
+      if (!settled(cell)) (void)add_candidate(cell, pose);
     }
   }
   stats_.last_candidates = candidates_.size();
@@ -368,7 +402,9 @@ void Explorer::finish_decision(const Pose2& pose) {
         state_ = ExploreState::kWaiting;
         return;
       }
-      stats_.termination = frontiers_.cells().empty() ? Termination::kExplored : Termination::kNoReachableTarget;
+      // Settled frontier cells no longer change: they do not keep the map from being explored.
+      const bool explored = frontiers_.cells().size() == stats_.settled_frontier_cells;
+      stats_.termination = explored ? Termination::kExplored : Termination::kNoReachableTarget;
       state_ = ExploreState::kDone;
       path_.clear();
       new_path_ = true;
@@ -403,6 +439,31 @@ void Explorer::finish_decision(const Pose2& pose) {
     candidates_[static_cast<std::size_t>(chosen)] = candidates_.back();
     frontier_of_[static_cast<std::size_t>(chosen)] = frontier_of_[candidates_.size() - 1];
     candidates_.pop_back();
+  }
+}
+
+// After an arrival: if the frontier cell the robot was sent to look at lay in the laser's field of
+// view and is still a frontier cell, the unknown space behind it cannot be seen from there, and
+// the cells of its frontier region within look_range of it are settled: they no longer change.
+void Explorer::settle_after_arrival() {
+  look_pending_ = false;
+  if (looked_frontier_ < 0 || !(fov_max_ >= fov_min_)) return;
+  const double fx = cell_x(looked_frontier_), fy = cell_y(looked_frontier_);
+  const double bearing = normalize_angle(std::atan2(fy - look_sensor_.y, fx - look_sensor_.x) - look_sensor_.theta);
+  if (bearing < fov_min_ || bearing > fov_max_) return;  // behind the laser: not looked at
+  const std::span<const int> cells = frontiers_.cells();
+  const double r2 = params_.look_range * params_.look_range;
+  for (const FrontierRegion& r : frontiers_.regions()) {
+    const auto first = cells.begin() + r.first, last = first + r.count;
+    if (std::find(first, last, looked_frontier_) == last) continue;
+    for (auto it = first; it != last; ++it) {
+      const double dx = cell_x(*it) - fx, dy = cell_y(*it) - fy;
+      if (dx * dx + dy * dy > r2) continue;
+      std::uint8_t& looks = looks_[static_cast<std::size_t>(*it)];
+      if (looks < UINT8_MAX) ++looks;
+      ++stats_.looks;
+    }
+    return;
   }
 }
 

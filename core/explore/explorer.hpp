@@ -41,16 +41,33 @@ struct ExploreParams {
   CostParams cost{.robot_radius = 0.25, .safety_margin = 0.10};  // the collision check keeps 0.02 m
   FrontierParams frontier{};
   double entropy_threshold = 1.0;  // nats; a cell is explored below it (epsilon)
+  // Beams are integrated into the coverage map up to this range (m): cells up to it are
+  // observed as passed, a farther endpoint is not used. The firmware sets it to the gain's ray
+  // range when exploring with the SLAM estimate (docs/exploration.md, "With SLAM").
+  double coverage_range = 1e9;
   int count_n = 1;                 // scan counting: explored after this many observations
   double candidate_spacing = 1.0;  // m between evaluated viewpoints along one frontier region
-  double viewpoint_search = 1.0;   // m; an unreachable frontier is viewed from the cheapest reachable cell this close
+  double viewpoint_search = 1.0;   // m; an unreachable frontier is viewed from the cheapest reachable cell this close that sees it (no obstacle between)
   double blacklist_radius = 0.5;   // m around a failed or visited target
+  // "No longer changing", per frontier cell: when the robot arrives at a viewpoint for a frontier
+  // cell it cannot stand on, and that cell was in the laser's field of view and is still a
+  // frontier cell, the cells of its frontier region within look_range of it have been looked at
+  // once more; after settle_looks looks a cell is settled, no longer a target, and does not keep
+  // the map from counting as explored. With SLAM such frontiers lie under the surface of a wall
+  // or outside the building, where a misplaced scan crossed the wall (docs/exploration.md).
+  // 2 m: twice viewpoint_search, the distance from a viewpoint to the frontier cell it looks at.
+  double look_range = 2.0;
+  int settle_looks = 1;
   int max_blocked = 3;             // collision-check stops before a target is given up
   hal::TimeUs no_progress_timeout = 10'000'000;  // us without getting `progress_distance` closer
   double progress_distance = 0.3;  // m
-  // "No longer changing": the map's total entropy fell by less than `stall_fraction` of itself
-  // within `stall_period` of exploring.
-  hal::TimeUs stall_period = 60'000'000;
+  // The last resort of "no longer changing": the map's total entropy fell by less than
+  // `stall_fraction` of itself within `stall_period` of exploring. Five minutes, not one: the
+  // total counts every never-observed cell, so a minute's drive through mapped space to a far
+  // frontier (90 s for the corridor world's 45 m) could fire it (corridor with SLAM ended at
+  // 18.6 % that way); the frontier rules above end the runs, this only stops a robot that keeps
+  // finding new targets without learning.
+  hal::TimeUs stall_period = 300'000'000;
   double stall_fraction = 1e-4;
   // Planning-grid cells are blocks of plan_block x plan_block coverage cells (10 cm at 5 cm):
   // the travel cost and the frontiers do not need the map's resolution, and a block costs a
@@ -91,6 +108,8 @@ struct ExploreStats {
   std::uint64_t decision_times_dropped = 0;
   std::size_t last_frontier_cells = 0;
   std::size_t last_frontier_regions = 0;
+  std::size_t settled_frontier_cells = 0;  // of last_frontier_cells (see ExploreParams::look_range)
+  std::uint64_t looks = 0;                 // looks at frontier cells after arrivals (settle_after_arrival)
   std::size_t last_candidates = 0;
   std::size_t explored_cells = 0;        // entropy below epsilon, at the last snapshot
   std::size_t uncertain_cells = 0;       // observed, entropy at or above epsilon
@@ -148,6 +167,8 @@ class Explorer {
   bool certain(CellIndex c) const;
   bool certain(int observations, double entropy) const;  // the same, from the cell's values
   bool block_explored(int px, int py) const;
+  void settle_after_arrival();
+  bool settled(int plan_cell) const { return looks_[static_cast<std::size_t>(plan_cell)] >= params_.settle_looks; }
   void collect_candidates(const Pose2& pose);
   bool add_candidate(int cell, const Pose2& pose);
   int cheapest_cell(const FrontierRegion& r, bool skip_blacklisted) const;
@@ -166,6 +187,7 @@ class Explorer {
   CoverageMap coverage_;
   std::span<std::uint8_t> occupancy_cells_{};  // snapshot for the cost map
   std::span<std::uint8_t> explored_cells_{};   // snapshot for the frontiers
+  std::span<std::uint8_t> looks_{};            // per planning cell: times looked at while a frontier (saturating)
   // plan_block rows of the coverage map, read in bulk by the snapshot (CoverageMap::read_row).
   std::span<std::uint8_t> row_observations_{};
   std::span<float> row_entropy_{};
@@ -197,6 +219,13 @@ class Explorer {
   hal::TimeUs decision_elapsed_ = 0;
   bool new_path_ = false;
   bool have_scan_ = false;
+  // The laser at the last integrated scan, and its field of view (relative to its heading).
+  Pose2 sensor_{};
+  double fov_min_ = 0.0;
+  double fov_max_ = -1.0;  // empty until a scan with beams arrives
+  bool look_pending_ = false;  // an arrival: settle_after_arrival() at the next frontier phase
+  Pose2 look_sensor_{};        // the laser at the arrival
+  int looked_frontier_ = -1;   // the frontier cell the arrival's target was chosen for
 
   Waypoint target_{};
   int target_cell_ = -1;

@@ -17,6 +17,8 @@ core::ExploreParams explore_params(const Options& o, double robot_radius) {
   p.count_n = o.count_n;
   p.entropy_threshold = o.entropy_threshold;
   p.cost.robot_radius = robot_radius;
+  // With the SLAM estimate, far beams are cut at the gain's ray range (docs/exploration.md).
+  if (o.explore_pose == "slam") p.coverage_range = p.gain.max_range;
   return p;
 }
 

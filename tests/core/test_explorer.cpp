@@ -3,6 +3,7 @@
 // follows from its rule (thesis 3.4).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -116,7 +117,8 @@ TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edg
     std::size_t explored = 0, uncertain = 0;
     for (int py = 0; py < pg.height; ++py) {
       for (int px = 0; px < pg.width; ++px) {
-        double certain_max = -1.0;
+        double seen_max = -1.0;
+        bool any_certain = false;
         for (int y = 2 * py; y < 2 * py + 2 && y < g.height; ++y) {
           for (int x = 2 * px; x < 2 * px + 2 && x < g.width; ++x) {
             const core::CellIndex c{x, y};
@@ -128,15 +130,141 @@ TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edg
             entropy += h;
             if (h < p.entropy_threshold) ++explored; else ++uncertain;
             const bool certain = s == core::Strategy::kScanCount ? m.observations(c) >= p.count_n : h < p.entropy_threshold;
-            if (certain && m.mean_coverage(c) > certain_max) certain_max = m.mean_coverage(c);
+            any_certain = any_certain || certain;
+            seen_max = std::max(seen_max, m.mean_coverage(c));
           }
         }
-        const std::uint8_t want = certain_max < 0.0 ? core::kPlanUnknown : static_cast<std::uint8_t>(std::lround(certain_max * 200.0));
+        // Explored once a cell is certain, with the occupancy of all its observed cells.
+        const std::uint8_t want = any_certain ? static_cast<std::uint8_t>(std::lround(seen_max * 200.0)) : core::kPlanUnknown;
         CHECK(e->explored_snapshot()[static_cast<std::size_t>(py * pg.width + px)] == want);
       }
     }
     CHECK(e->stats().total_entropy == entropy);
     CHECK(e->stats().explored_cells == explored);
     CHECK(e->stats().uncertain_cells == uncertain);
+  }
+}
+
+TEST_CASE("a frontier behind a wall is not viewed through the wall", "[explore][explorer]") {
+  // A closed, explored room (x, y in 2 .. 6 m, walls 0.4 m thick) and, outside its right wall, a
+  // strip of free cells next to unknown space: what a misplaced SLAM scan leaves behind a wall.
+  // The strip is a frontier no reachable cell can see, so exploration ends instead of sending
+  // the robot to the wall's near side.
+  for (const core::Strategy s : {core::Strategy::kClosest, core::Strategy::kInfoGainClosest}) {
+    INFO(core::to_string(s));
+    std::vector<std::byte> buffer(std::size_t{40} << 20);
+    core::Arena arena{buffer};
+    auto e = std::make_unique<core::Explorer>();
+    const core::GridGeometry g{0.0, 0.0, 0.05, 200, 160};
+    REQUIRE(e->init(arena, g, with(s), nullptr) == core::Status::kOk);
+    core::CoverageMap& m = e->coverage_for_test();
+    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
+      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
+        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
+          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
+    };
+    fill(1.6, 1.6, 6.4, 6.4, 1.0);  // walls, then the room's inside over them
+    fill(2.0, 2.0, 6.0, 6.0, 0.0);
+    fill(6.4, 2.0, 6.6, 6.0, 0.0);  // the strip behind the right wall
+    hal::LaserScan none;
+    e->integrate(none, {4.0, 4.0, 0.0}, {});
+    for (int i = 0; i < 10000 && !e->has_target() && !e->done(); ++i) (void)e->step(i * 10'000, {4.0, 4.0, 0.0}, false, false);
+    CHECK(e->stats().last_frontier_cells > 0);
+    CHECK(e->done());
+    CHECK(e->stats().termination == core::Termination::kNoReachableTarget);
+  }
+}
+
+TEST_CASE("a frontier looked at from its target and still there is settled: exploration ends", "[explore][explorer]") {
+  // An explored room (x, y in 2 .. 6 m) whose right wall has a 0.6 m gap to unknown space: a gap
+  // the robot (0.7 m with its margin) cannot pass. The test integrates no beams, so the unknown
+  // beyond the gap never resolves, like the inside of a wall whose surface a misplaced SLAM scan
+  // crossed. After the robot arrives at the gap's viewpoint facing it, the gap's frontier cells
+  // are settled and exploration ends as explored; without settling (settle_looks out of reach),
+  // the same arrival leaves them targets.
+  for (const int settle_looks : {1, 255}) {
+    INFO("settle_looks " << settle_looks);
+    core::ExploreParams p = with(core::Strategy::kClosest);
+    p.settle_looks = settle_looks;
+    std::vector<std::byte> buffer(std::size_t{40} << 20);
+    core::Arena arena{buffer};
+    auto e = std::make_unique<core::Explorer>();
+    const core::GridGeometry g{0.0, 0.0, 0.05, 200, 160};
+    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
+    core::CoverageMap& m = e->coverage_for_test();
+    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
+      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
+        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
+          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
+    };
+    fill(1.6, 1.6, 6.4, 6.4, 1.0);
+    fill(2.0, 2.0, 6.0, 6.0, 0.0);
+    fill(6.0, 3.7, 6.4, 4.3, 0.0);  // the gap
+    // A scan whose beams carry nothing: it sets the laser's field of view (180 degrees).
+    hal::LaserScan scan;
+    scan.angle_min = static_cast<float>(-M_PI / 2);
+    scan.angle_increment = static_cast<float>(M_PI / 180);
+    scan.range_max = 30.0f;
+    scan.beam_count = 181;
+    e->integrate(scan, {4.0, 4.0, 0.0}, {});
+    hal::TimeUs t = 0;
+    const auto decide = [&](const core::Pose2& pose) {
+      for (int i = 0; i < 10000 && e->state() == core::ExploreState::kDeciding; ++i) (void)e->step(t += 10'000, pose, false, false);
+    };
+    (void)e->step(t, {4.0, 4.0, 0.0}, false, false);
+    decide({4.0, 4.0, 0.0});
+    REQUIRE(e->has_target());
+    const core::Waypoint target = e->target();
+    CHECK(target.x > 5.0);
+    // Arrive facing the gap.
+    const core::Pose2 there{target.x, target.y, 0.0};
+    e->integrate(scan, there, {});
+    (void)e->step(t += 10'000, there, true, false);
+    decide(there);
+    if (settle_looks == 1) {
+      CHECK(e->stats().looks > 0);
+      CHECK(e->stats().settled_frontier_cells == e->stats().last_frontier_cells);
+      CHECK(e->done());
+      CHECK(e->stats().termination == core::Termination::kExplored);
+    } else {
+      CHECK(e->stats().settled_frontier_cells == 0);
+      CHECK(e->stats().termination != core::Termination::kExplored);
+    }
+  }
+}
+
+TEST_CASE("beams enter the coverage map up to coverage_range: nearer cells passed, no far endpoint", "[explore][explorer]") {
+  for (const double range : {1e9, 8.0}) {
+    INFO("coverage_range " << range);
+    core::ExploreParams p = with(core::Strategy::kClosest);
+    p.coverage_range = range;
+    std::vector<std::byte> buffer(std::size_t{40} << 20);
+    core::Arena arena{buffer};
+    auto e = std::make_unique<core::Explorer>();
+    const core::GridGeometry g{0.0, 0.0, 0.05, 400, 160};  // 20 m x 8 m
+    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
+    hal::LaserScan scan;
+    scan.angle_min = 0.0f;
+    scan.angle_increment = 0.1f;
+    scan.range_max = 30.0f;
+    scan.beam_count = 2;
+    scan.ranges[0] = 12.0f;  // along y = 4 to x = 13
+    scan.ranges[1] = 5.0f;   // at 0.1 rad: ends near (5.98, 4.50)
+    scan.valid[0] = scan.valid[1] = 1;
+    core::BeamModelParams beams;
+    e->integrate(scan, {1.0, 4.0, 0.0}, beams);
+    const core::CoverageMap& m = e->coverage();
+    CHECK(m.observations(g.cell_of(7.0, 4.0)) == 1);  // passed either way
+    CHECK(m.mean_coverage(g.cell_of(7.0, 4.0)) < 0.5);
+    const core::CellIndex near_end = g.cell_of(1.0 + 5.0 * std::cos(0.1), 4.0 + 5.0 * std::sin(0.1));
+    CHECK(m.observations(near_end) == 1);
+    CHECK(m.mean_coverage(near_end) > 0.5);  // the near endpoint is kept
+    if (range < 100.0) {
+      CHECK(m.observations(g.cell_of(10.0, 4.0)) == 0);  // beyond 8 m: nothing
+      CHECK(m.observations(g.cell_of(13.02, 4.0)) == 0);  // the far endpoint is dropped
+    } else {
+      CHECK(m.observations(g.cell_of(10.0, 4.0)) == 1);
+      CHECK(m.mean_coverage(g.cell_of(13.02, 4.0)) > 0.5);
+    }
   }
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "firmware/alloc/alloc_counter.hpp"
+#include "firmware/run/explore_setup.hpp"
 #include "firmware/run/sim_session.hpp"
 #include "tests/support/run_binary.hpp"
 
@@ -98,4 +99,13 @@ TEST_CASE("the exploring control loop allocates nothing after init", "[loop][all
     CHECK(session->controller().explorer().stats().decisions >= 2);
     CHECK(session->robot().base().distance_travelled() > 3.0);
   }
+}
+
+TEST_CASE("with the SLAM estimate the coverage map takes beams up to the gain's range only", "[explore]") {
+  firmware::Options o;
+  o.explore_pose = "slam";
+  const core::ExploreParams slam = firmware::explore_params(o, 0.25);
+  CHECK(slam.coverage_range == slam.gain.max_range);
+  o.explore_pose = "truth";
+  CHECK(firmware::explore_params(o, 0.25).coverage_range > 1e6);  // the true pose: every beam
 }
