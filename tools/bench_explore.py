@@ -11,6 +11,9 @@ in path length, IG_CL against IG in integrated scans), computed per seed and giv
   tools/bench_explore.py --build build [--worlds office,corridor,hall] [--strategies cl,ig,ig_win,ig_cl,count]
                          [--seeds 1,2,3] [--pose truth|slam] [--particles 30] [--jobs 2] [--extra '--alpha 0.2']
   tools/bench_explore.py --build build --decision-world       # decision time on a 40 m x 40 m world
+
+"explored %" is measured on the run's map (with SLAM the best particle's), "coverage map explored %"
+on the explorer's coverage map (see docs/benchmarks/explore.md).
 """
 import argparse
 import concurrent.futures
@@ -39,7 +42,8 @@ def run_one(build, world, strategy, seed, pose, particles, extra):
         "world": world, "strategy": strategy, "seed": seed,
         "end": s["end_reason"], "termination": e["termination"],
         "path": e["path_length_m"], "scans": s["scans"]["received"],
-        "explored": e["mapped_percent"], "high_entropy": e["cells_above_entropy_threshold"],
+        "explored": e["mapped_percent"], "explored_cov": e["mapped_percent_coverage_map"],
+        "high_entropy": e["cells_above_entropy_threshold"], "settled": e["settled_frontier_cells"],
         "sim_s": s["simulated_seconds"], "dec_med": e["decision_median_ms"], "dec_max": e["decision_max_ms"],
         "decisions": e["decisions"], "collisions": s["faults"]["collisions"],
         "wall_recall": s["map_score"]["wall_recall"], "false_occ": s["map_score"]["false_occupied_ratio"],
@@ -85,16 +89,19 @@ def main():
           (f"; extra flags: {a.extra}" if a.extra else "") +
           f"; seeds {a.seeds}; medians over seeds, worst seed in brackets\n")
     print("| world | strategy | ended on its own | termination | path m | integrated scans | explored % (worst) |"
-          " cells above entropy threshold | simulated s | decision median ms | decision max ms | collisions |"
+          " coverage map explored % (worst) | cells above entropy threshold | settled frontier cells |"
+          " simulated s | decision median ms | decision max ms | collisions |"
           " wall recall | false occupied | final pose error m | allocations |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for w in worlds:
         for st in strategies:
             rs = [r for r in rows if r["world"] == w and r["strategy"] == st]
             ended = sum(1 for r in rs if r["end"] == "exploration_done")
             terms = ",".join(sorted({r["termination"] for r in rs}))
             print(f"| {w} | {st} | {ended}/{len(rs)} | {terms} | {med(rs, 'path'):.1f} | {med(rs, 'scans'):.0f} |"
-                  f" {med(rs, 'explored'):.2f} ({min(r['explored'] for r in rs):.2f}) | {med(rs, 'high_entropy'):.0f} |"
+                  f" {med(rs, 'explored'):.2f} ({min(r['explored'] for r in rs):.2f}) |"
+                  f" {med(rs, 'explored_cov'):.2f} ({min(r['explored_cov'] for r in rs):.2f}) | {med(rs, 'high_entropy'):.0f} |"
+                  f" {med(rs, 'settled'):.0f} |"
                   f" {med(rs, 'sim_s'):.0f} | {med(rs, 'dec_med'):.1f} | {max(r['dec_max'] for r in rs):.1f} |"
                   f" {sum(r['collisions'] for r in rs)} | {med(rs, 'wall_recall'):.3f} | {med(rs, 'false_occ'):.4f} |"
                   f" {med(rs, 'pose_err'):.3f} | {max(r['allocs'] for r in rs)} |")

@@ -68,6 +68,8 @@ void write_explore(JsonWriter& j, const core::Explorer& e, const std::optional<S
       .value("decisions", s.decisions)
       .value("decision_median_ms", times.empty() ? 0.0 : static_cast<double>(times[times.size() / 2]) / 1000.0)
       .value("decision_max_ms", times.empty() ? 0.0 : static_cast<double>(times.back()) / 1000.0)
+      .value("settled_frontier_cells", static_cast<std::uint64_t>(s.settled_frontier_cells))
+      .value("frontier_looks", s.looks)
       .value("arrivals", s.arrivals)
       .value("blocked_replans", s.blocked_replans)
       .value("no_progress_replans", s.no_progress_replans)
@@ -84,6 +86,7 @@ void write_explore(JsonWriter& j, const core::Explorer& e, const std::optional<S
     j.value("reachable_free_cells", static_cast<std::uint64_t>(t.reachable_free_cells))
         .value("mapped_free_cells", static_cast<std::uint64_t>(t.mapped_free_cells))
         .value("mapped_percent", 100.0 * t.mapped_fraction())
+        .value("mapped_percent_coverage_map", sim->explore_coverage ? 100.0 * sim->explore_coverage->mapped_fraction() : 0.0)
         .value("cells_above_entropy_threshold", static_cast<std::uint64_t>(t.high_entropy_cells));
   }
   j.end_object();

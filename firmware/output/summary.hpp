@@ -27,6 +27,9 @@ struct SimFacts {
   core::Pose2 true_pose{};
   core::Pose2 estimated_pose{};
   std::optional<sim::ExploreScore> explore;  // --mode explore
+  // The same against the explorer's coverage map (with SLAM the scored map is the SLAM map's
+  // best particle; this tells what exploration found from what that map kept).
+  std::optional<sim::ExploreScore> explore_coverage;
 };
 
 // What only a replayed log has: its parser's counts.

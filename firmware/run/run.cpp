@@ -141,7 +141,10 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
   truth.score = session.score();
   truth.true_pose = session.robot().base().pose();
   truth.estimated_pose = session.controller().pose();
-  if (session.controller().planner() == core::Planner::kExplore) truth.explore = session.explore_score();
+  if (session.controller().planner() == core::Planner::kExplore) {
+    truth.explore = session.explore_score();
+    truth.explore_coverage = session.coverage_explore_score();
+  }
   if (std::string err = write_outputs(o.out, facts, session.tasks(), session.controller(), arena); !err.empty()) {
     return {1, err};
   }

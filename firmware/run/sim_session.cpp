@@ -91,6 +91,18 @@ sim::ExploreScore SimSession::explore_score() const {
   });
 }
 
+sim::ExploreScore SimSession::coverage_explore_score() const {
+  const core::CoverageMap& coverage = controller_.explorer().coverage();
+  const double threshold = controller_.explorer().params().entropy_threshold;
+  const double free_below = controller_.explorer().params().frontier.free_probability;
+  const auto classify = [&](core::CellIndex c) {
+    if (coverage.observations(c) == 0 || !(coverage.entropy(c) < threshold)) return core::CellClass::kUnknown;
+    return coverage.mean_coverage(c) < free_below ? core::CellClass::kFree : core::CellClass::kOccupied;
+  };
+  return sim::score_exploration(scenario_.view(), scenario_.start, robot_.config().base.robot_radius, classify,
+                                [&](core::CellIndex c) { return coverage.entropy(c) >= threshold; });
+}
+
 bool SimSession::tour_complete() const {
   return controller_.route_done() && robot_.base().v() == 0.0 && robot_.base().w() == 0.0;
 }

@@ -33,6 +33,9 @@ class SimSession {
   sim::MapScore score() const;
   // --mode explore: how much of the reachable free space the map holds (after the loop).
   sim::ExploreScore explore_score() const;
+  // The same with the coverage map as the map: a cell is free when its entropy is below the
+  // threshold and its mean coverage below 0.25 (the frontiers' free test).
+  sim::ExploreScore coverage_explore_score() const;
 
   sim::SimRobot& robot() { return robot_; }
   core::MappingController& controller() { return controller_; }
