@@ -199,10 +199,8 @@ bool Explorer::certain(int observations, double entropy) const {
 // A planning cell summarises its block of coverage cells conservatively: occupancy is the
 // highest mean coverage among the observed cells (unknown if none is observed). For the
 // frontiers, the block is explored as soon as one of its cells is, so a wall seen from one side
-// (its far cells never observed) does not turn into a frontier, and it then holds the same
-// occupancy: a block with a certain free cell beside observed occupied ones is not free. (With
-// SLAM a misplaced scan crosses a wall's surface and leaves certain free cells in its blocks;
-// counting the certain cells alone made those blocks free frontier cells inside the wall.)
+// (its far cells never observed) does not turn into a frontier; its value is the highest mean
+// coverage among the explored cells, or with frontier_block_occupancy the block's occupancy.
 void Explorer::snapshot_rows() {
   const GridGeometry& g = coverage_.geometry();
   const int f = params_.plan_block;
@@ -222,7 +220,7 @@ void Explorer::snapshot_rows() {
                          row_mean_.data() + o);
     }
     for (int px = 0; px < plan_.width; ++px) {
-      double seen_max = -1.0;
+      double seen_max = -1.0, certain_max = -1.0;
       bool any_certain = false;
       for (int r = 0; r < rows; ++r) {
         const std::size_t o = static_cast<std::size_t>(r) * gw;
@@ -238,12 +236,16 @@ void Explorer::snapshot_rows() {
           snapshot_entropy_ += h;
           if (h < threshold) ++snapshot_explored_; else ++snapshot_uncertain_;
           if (p > seen_max) seen_max = p;
-          any_certain = any_certain || certain(n, h);
+          if (certain(n, h)) {
+            any_certain = true;
+            if (p > certain_max) certain_max = p;
+          }
         }
       }
       const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(plan_.width) + static_cast<std::size_t>(px);
       occupancy_cells_[i] = seen_max < 0.0 ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(seen_max * 200.0));
-      explored_cells_[i] = any_certain ? occupancy_cells_[i] : kPlanUnknown;
+      const double explored_value = params_.frontier_block_occupancy ? seen_max : certain_max;
+      explored_cells_[i] = !any_certain ? kPlanUnknown : static_cast<std::uint8_t>(std::lround(explored_value * 200.0));
     }
   }
   snapshot_row_ = end;

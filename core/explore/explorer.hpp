@@ -45,6 +45,14 @@ struct ExploreParams {
   // observed as passed, a farther endpoint is not used. The firmware sets it to the gain's ray
   // range when exploring with the SLAM estimate (docs/exploration.md, "With SLAM").
   double coverage_range = 1e9;
+  // The frontiers' value of a planning block: its occupancy (every observed cell) instead of the
+  // highest coverage of its explored cells alone. With SLAM a misplaced scan crosses a wall's
+  // surface and leaves certain free cells beside observed occupied ones in the same block, which
+  // made free frontier cells inside the wall. Not with the true pose: there the block's weakly
+  // observed cells at the edge of the seen area cut the frontier into several times more regions
+  // (150-250 instead of 30-80 on the 40 m benchmark map), and the decisions ran into the
+  // candidate capacity. The firmware turns it on when exploring with the SLAM estimate.
+  bool frontier_block_occupancy = false;
   int count_n = 1;                 // scan counting: explored after this many observations
   double candidate_spacing = 1.0;  // m between evaluated viewpoints along one frontier region
   double viewpoint_search = 1.0;   // m; an unreachable frontier is viewed from the cheapest reachable cell this close that sees it (no obstacle between)

@@ -17,8 +17,12 @@ core::ExploreParams explore_params(const Options& o, double robot_radius) {
   p.count_n = o.count_n;
   p.entropy_threshold = o.entropy_threshold;
   p.cost.robot_radius = robot_radius;
-  // With the SLAM estimate, far beams are cut at the gain's ray range (docs/exploration.md).
-  if (o.explore_pose == "slam") p.coverage_range = p.gain.max_range;
+  // With the SLAM estimate, far beams are cut at the gain's ray range, and a block is free for
+  // the frontiers only if all its observed cells are (docs/exploration.md, "With SLAM").
+  if (o.explore_pose == "slam") {
+    p.coverage_range = p.gain.max_range;
+    p.frontier_block_occupancy = true;
+  }
   return p;
 }
 

@@ -87,9 +87,12 @@ TEST_CASE("the chosen path starts at the robot, stays in the corridor and ends a
 
 TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edge blocks included", "[explore][explorer]") {
   // Odd width and height: the last planning row and column hold one coverage cell per block.
+  for (const bool block_occupancy : {false, true})
   for (const core::Strategy s : {core::Strategy::kInfoGainClosest, core::Strategy::kScanCount}) {
+    INFO("frontier_block_occupancy " << block_occupancy);
     core::ExploreParams p = with(s);
     p.count_n = 2;
+    p.frontier_block_occupancy = block_occupancy;
     std::vector<std::byte> buffer(std::size_t{8} << 20);
     core::Arena arena{buffer};
     auto e = std::make_unique<core::Explorer>();
@@ -117,7 +120,7 @@ TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edg
     std::size_t explored = 0, uncertain = 0;
     for (int py = 0; py < pg.height; ++py) {
       for (int px = 0; px < pg.width; ++px) {
-        double seen_max = -1.0;
+        double seen_max = -1.0, certain_max = -1.0;
         bool any_certain = false;
         for (int y = 2 * py; y < 2 * py + 2 && y < g.height; ++y) {
           for (int x = 2 * px; x < 2 * px + 2 && x < g.width; ++x) {
@@ -132,10 +135,13 @@ TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edg
             const bool certain = s == core::Strategy::kScanCount ? m.observations(c) >= p.count_n : h < p.entropy_threshold;
             any_certain = any_certain || certain;
             seen_max = std::max(seen_max, m.mean_coverage(c));
+            if (certain) certain_max = std::max(certain_max, m.mean_coverage(c));
           }
         }
-        // Explored once a cell is certain, with the occupancy of all its observed cells.
-        const std::uint8_t want = any_certain ? static_cast<std::uint8_t>(std::lround(seen_max * 200.0)) : core::kPlanUnknown;
+        // Explored once a cell is certain; with frontier_block_occupancy valued as the block's
+        // occupancy (all its observed cells), else by its certain cells alone.
+        const double value = block_occupancy ? seen_max : certain_max;
+        const std::uint8_t want = any_certain ? static_cast<std::uint8_t>(std::lround(value * 200.0)) : core::kPlanUnknown;
         CHECK(e->explored_snapshot()[static_cast<std::size_t>(py * pg.width + px)] == want);
       }
     }

@@ -101,11 +101,14 @@ TEST_CASE("the exploring control loop allocates nothing after init", "[loop][all
   }
 }
 
-TEST_CASE("with the SLAM estimate the coverage map takes beams up to the gain's range only", "[explore]") {
+TEST_CASE("with the SLAM estimate: beams up to the gain's range, blocks valued by their occupancy", "[explore]") {
   firmware::Options o;
   o.explore_pose = "slam";
   const core::ExploreParams slam = firmware::explore_params(o, 0.25);
   CHECK(slam.coverage_range == slam.gain.max_range);
+  CHECK(slam.frontier_block_occupancy);
   o.explore_pose = "truth";
-  CHECK(firmware::explore_params(o, 0.25).coverage_range > 1e6);  // the true pose: every beam
+  const core::ExploreParams truth = firmware::explore_params(o, 0.25);
+  CHECK(truth.coverage_range > 1e6);  // the true pose: every beam
+  CHECK_FALSE(truth.frontier_block_occupancy);
 }
