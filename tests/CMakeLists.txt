@@ -34,8 +34,16 @@ if(ONBOARD_TESTS)
              --max-collisions 1 --out ${PROJECT_BINARY_DIR}/hil/scip_slam)
     add_test(NAME hil_sick_slam_20s COMMAND ${ONBOARD_HIL} --laser sick --mode slam --particles 10 --duration 20
              --out ${PROJECT_BINARY_DIR}/hil/sick_slam)
+    # The emulator measures the fault -> zero command latency in wall time: 30 ms (one 10 ms cycle
+    # plus slack) holds the release build to it; under ASan + UBSan every cycle runs 2-3x slower
+    # and a busy machine pushed it to 30.4 ms once (the controller-side check, a zero command in
+    # the same cycle, is unchanged), so the sanitized run only bounds it loosely.
+    set(HIL_LATENCY_BOUND)
+    if(ONBOARD_SANITIZE)
+      set(HIL_LATENCY_BOUND --max-zero-ms 60)
+    endif()
     add_test(NAME hil_faults_stall_estop COMMAND ${ONBOARD_HIL} --laser scip --mode map --duration 24
-             --stall-laser 8:2 --estop-at 16:2 --out ${PROJECT_BINARY_DIR}/hil/faults)
+             --stall-laser 8:2 --estop-at 16:2 ${HIL_LATENCY_BOUND} --out ${PROJECT_BINARY_DIR}/hil/faults)
     set_tests_properties(hil_scip_slam_60s hil_sick_slam_20s hil_faults_stall_estop PROPERTIES
         TIMEOUT 180 LABELS hil RUN_SERIAL FALSE)
   endif()
