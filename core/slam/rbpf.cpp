@@ -150,7 +150,7 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) 
   // samples lie within a cell or so of the mode: scored from the window cache anchored there.
   // (The optimiser leaves the cache anchored near the mode; anchoring again pays only when many
   // beams at the mode fall outside it.)
-  if (4 * match.direct > match.used) matcher_.anchor(p.map, mode);
+  if (ScanMatcher::cache_stale(match)) matcher_.anchor(p.map, mode);
   const int nx = static_cast<int>(std::lround(params_.sample_range_xy / params_.sample_step_xy));
   const int nt = static_cast<int>(std::lround(params_.sample_range_theta / params_.sample_step_theta));
   double log_tau[config::kMaxProposalSamples];

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <type_traits>
 
 namespace core {
 
@@ -335,23 +336,17 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
   const GridGeometry& g = map.geometry();
   const double d2_scale = g.resolution * g.resolution;
   const double inv_sigma = 1.0 / sigma, inv_lsigma = 1.0 / p_.likelihood_sigma;
+  const auto run = [&](auto terms_tag) {
+    ScoreSink<decltype(terms_tag)::value> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
+    visit(map, pose, stride, use_cache, sink);
+    return sink.out;
+  };
   switch (terms) {
-    case MatchTerms::kScore: {
-      ScoreSink<MatchTerms::kScore> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
-      visit(map, pose, stride, use_cache, sink);
-      return sink.out;
-    }
-    case MatchTerms::kLikelihood: {
-      ScoreSink<MatchTerms::kLikelihood> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
-      visit(map, pose, stride, use_cache, sink);
-      return sink.out;
-    }
-    case MatchTerms::kBoth:
-      break;
+    case MatchTerms::kScore: return run(std::integral_constant<MatchTerms, MatchTerms::kScore>{});
+    case MatchTerms::kLikelihood: return run(std::integral_constant<MatchTerms, MatchTerms::kLikelihood>{});
+    case MatchTerms::kBoth: break;
   }
-  ScoreSink<MatchTerms::kBoth> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
-  visit(map, pose, stride, use_cache, sink);
-  return sink.out;
+  return run(std::integral_constant<MatchTerms, MatchTerms::kBoth>{});
 }
 
 Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
@@ -367,7 +362,7 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
     AlignSink sink{scorer};
     visit(map, current, 1, !windows_.empty(), sink);
     ++evaluations;
-    if (4 * sink.out.direct > sink.out.used) {
+    if (cache_stale(sink.out)) {
       anchor(map, current);
       sink = AlignSink{scorer};
       visit(map, current, 1, !windows_.empty(), sink);
@@ -404,7 +399,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
   double ldelta = p_.linear_step, adelta = p_.angular_step;
   Pose2 current = start;
   MatchResult current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
-  if (4 * current_result.direct > current_result.used) {
+  if (cache_stale(current_result)) {
     anchor(map, current);
     current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
   }
@@ -425,7 +420,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
     best_score = current_result.score;
     // Re-centre the cache once the climb has walked away from it (a quarter of the beams read
     // the map directly at the current pose); the results do not depend on where it is.
-    if (4 * current_result.direct > current_result.used) {
+    if (cache_stale(current_result)) {
       anchor(map, current);
       current_result.direct = 0;  // (only steers re-anchoring) the current pose is now cached
     }

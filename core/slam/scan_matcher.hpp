@@ -119,6 +119,9 @@ class ScanMatcher {
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                  std::uint32_t& evaluations);
 
+  // The window cache no longer serves the evaluated pose: a quarter of its beams read the map
+  // directly. Re-anchoring there pays; results never depend on it.
+  static bool cache_stale(const MatchResult& r) { return 4 * r.direct > r.used; }
   bool failed(const MatchResult& r) const {
     return r.used == 0 || static_cast<double>(r.matched) < p_.min_matched_fraction * r.used;
   }
