@@ -1,6 +1,7 @@
 #include "core/slam/scan_matcher.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <type_traits>
@@ -110,15 +111,25 @@ void ScanMatcher::set_params(const ScanMatcherParams& p) {
     while (h < 256 && !(static_cast<float>(h) > fullness * static_cast<float>(v))) ++h;
     min_hits_[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(h);
   }
+  const int k = p_.kernel, m = p_.cache_margin;
+  cacheable_ = k >= 0 && m >= 0 && k + m <= kMaxCacheReach;
+  window_masks_.fill(0);
+  if (!cacheable_) return;
+  const int centre = k + m + 1;
+  for (int ddy = -m; ddy <= m; ++ddy) {
+    for (int ddx = -m; ddx <= m; ++ddx) {
+      std::uint64_t mask = 0;
+      for (int y = centre + ddy - k; y <= centre + ddy + k; ++y) {
+        for (int x = centre + ddx - k; x <= centre + ddx + k; ++x) mask |= std::uint64_t{1} << (y * kBoardSide + x);
+      }
+      window_masks_[static_cast<std::size_t>((ddy + m) * (2 * m + 1) + ddx + m)] = mask;
+    }
+  }
 }
 
 Status ScanMatcher::init(Arena& arena) {
   windows_ = arena.carve<Window>(config::kMaxBeams, "slam_matcher_cache");
-  // On average eight full cells per beam block; a beam beyond the budget is read directly.
-  candidates_ = arena.carve<Candidate>(config::kMaxBeams * 8, "slam_matcher_cache");
-  if (windows_.empty() || candidates_.empty()) return Status::kCapacityExceeded;
-  static_assert(config::kMaxBeams * 8 < 65536, "Window::first is 16 bits");
-  return Status::kOk;
+  return windows_.empty() ? Status::kCapacityExceeded : Status::kOk;
 }
 
 void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double resolution) {
@@ -139,7 +150,7 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
     beams_[count_++] = {(mount.x + r * c) * inv_res, (mount.y + r * s) * inv_res, (mount.x + back * c) * inv_res,
                         (mount.y + back * s) * inv_res};
   }
-  for (Window& w : windows_) w.count = kUncached;
+  for (Window& w : windows_) w.cached = false;
 }
 
 namespace {
@@ -187,59 +198,28 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   const Frame f = frame_of(g, pose);
   const bool far = is_far(f);
   const int r = p_.kernel + p_.cache_margin;  // block half-size
-  constexpr int kMaxSide = 2 * 8 + 3;         // flags of the block plus one cell around it
-  const int side = 2 * r + 3;
+  const int side = 2 * r + 3;                 // the block and one cell around it
   Reader reader{map.patches()};
-  std::size_t used = 0;
   for (std::size_t i = 0; i < count_; ++i) {
     Window& w = windows_[i];
-    w.count = kUncached;
-    if (far || side > kMaxSide) continue;
+    w.cached = false;
+    if (far || !cacheable_) continue;
     const Beam& b = beams_[i];
     w.x = floor_int(f.px + f.c * b.hit_x - f.s * b.hit_y);
     w.y = floor_int(f.py + f.s * b.hit_x + f.c * b.hit_y);
-    w.first = static_cast<std::uint16_t>(used);
-    // Fullness of the block and one cell around it (the "behind" cells of its border).
-    bool full[kMaxSide][kMaxSide];
-    const bool known = reader.focus(w.x, w.y, r + 1);
+    w.full = 0;
+    w.cached = true;
+    if (!reader.focus(w.x, w.y, r + 1)) continue;  // a never-written patch: nothing is full
     for (int y = 0; y < side; ++y) {
       for (int x = 0; x < side; ++x) {
-        if (!known) {
-          full[y][x] = false;
-          continue;
-        }
         const SlamCell c = reader.at(w.x - r - 1 + x, w.y - r - 1 + y);
-        full[y][x] = c.hits >= min_hits_[c.visits];
+        if (c.hits < min_hits_[c.visits]) continue;
+        const int bit = y * kBoardSide + x;
+        w.full |= std::uint64_t{1} << bit;
+        w.mean[static_cast<std::size_t>(2 * bit)] = c.mean_x;
+        w.mean[static_cast<std::size_t>(2 * bit + 1)] = c.mean_y;
       }
     }
-    std::size_t count = 0;
-    bool overflow = false;
-    for (int y = 1; y < side - 1 && !overflow; ++y) {
-      for (int x = 1; x < side - 1; ++x) {
-        if (!full[y][x]) continue;
-        if (used + count >= candidates_.size()) {
-          overflow = true;
-          break;
-        }
-        std::uint16_t free_behind = 0;
-        for (int oy = -1; oy <= 1; ++oy) {
-          for (int ox = -1; ox <= 1; ++ox) {
-            if (!full[y + oy][x + ox]) free_behind = static_cast<std::uint16_t>(free_behind | (1u << ((oy + 1) * 3 + ox + 1)));
-          }
-        }
-        const int cx = w.x - r - 1 + x, cy = w.y - r - 1 + y;
-        const SlamCell c = reader.at(cx, cy);
-        Candidate& out = candidates_[used + count];
-        mean_of(cx, cy, c.mean_x, c.mean_y, out.mx, out.my);
-        out.dx = static_cast<std::int8_t>(x - r - 1);
-        out.dy = static_cast<std::int8_t>(y - r - 1);
-        out.free_behind = free_behind;
-        ++count;
-      }
-    }
-    if (overflow) continue;  // this beam stays uncached: read directly
-    w.count = static_cast<std::uint16_t>(count);
-    used += count;
   }
 }
 
@@ -264,23 +244,26 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
     const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
     double best = kNoMatch, best_x = 0.0, best_y = 0.0;
     const Window* w = use_cache ? &windows_[i] : nullptr;
-    if (w != nullptr && w->count != kUncached && std::abs(hx - w->x) <= m && std::abs(hy - w->y) <= m) {
-      // Branch-free over the block's few full cells: whether a cell is in this pose's window and
-      // free behind varies from beam to beam and pose to pose, so branches would mispredict.
+    if (w != nullptr && w->cached && std::abs(hx - w->x) <= m && std::abs(hy - w->y) <= m) {
+      // The window's full cells whose "one cell back" neighbour is not full, in the order the
+      // direct path visits them (row by row), so both take the same minimum.
       const int ddx = hx - w->x, ddy = hy - w->y;
-      const unsigned bit = 1u << ((oy + 1) * 3 + ox + 1);
-      const unsigned span = static_cast<unsigned>(2 * k);
-      const Candidate* c = candidates_.data() + w->first;
-      for (std::uint16_t j = 0; j < w->count; ++j) {
-        const unsigned ok = static_cast<unsigned>((c[j].free_behind & bit) != 0) &
-                            static_cast<unsigned>(static_cast<unsigned>(c[j].dx - ddx + k) <= span) &
-                            static_cast<unsigned>(static_cast<unsigned>(c[j].dy - ddy + k) <= span);
-        const double d2 = (gx - c[j].mx) * (gx - c[j].mx) + (gy - c[j].my) * (gy - c[j].my);
-        const bool take = ok != 0 && d2 < best;
-        best = take ? d2 : best;
-        if constexpr (Sink::kWantsMean) {
-          best_x = take ? c[j].mx : best_x;
-          best_y = take ? c[j].my : best_y;
+      const int back = oy * kBoardSide + ox;
+      const std::uint64_t free_behind = back >= 0 ? ~(w->full >> back) : ~(w->full << -back);
+      std::uint64_t candidates = w->full & free_behind &
+                                 window_masks_[static_cast<std::size_t>((ddy + m) * (2 * m + 1) + ddx + m)];
+      const int base_x = w->x - k - m - 1, base_y = w->y - k - m - 1;
+      while (candidates != 0) {
+        const int bit = std::countr_zero(candidates);
+        candidates &= candidates - 1;
+        double mx = 0.0, my = 0.0;
+        mean_of(base_x + (bit & (kBoardSide - 1)), base_y + bit / kBoardSide, w->mean[static_cast<std::size_t>(2 * bit)],
+                w->mean[static_cast<std::size_t>(2 * bit + 1)], mx, my);
+        const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+        if (d2 < best) {
+          best = d2;
+          best_x = mx;
+          best_y = my;
         }
       }
       sink.beam(b, best, best_x, best_y, /*direct=*/false);

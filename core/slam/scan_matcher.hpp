@@ -72,6 +72,8 @@ struct ScanMatcherParams {
   double min_matched_fraction = 0.25;
   // Window cache: cells of margin around each beam's kernel window at the anchor pose. A beam
   // whose endpoint cell moved at most this far from the anchor's is scored from the cache.
+  // kernel + cache_margin must be at most 2 (the cache's 8 x 8 bitboard); beyond that every beam
+  // reads the map (same results, slower).
   int cache_margin = 1;
 };
 
@@ -153,19 +155,23 @@ class ScanMatcher {
     double hit_x, hit_y;    // endpoint in the robot frame, in cells
     double free_x, free_y;  // one cell back along the beam, in cells
   };
-  // A full cell near a beam's anchor endpoint: its mean endpoint (grid cells), its offset from
-  // the anchor endpoint cell, and bit (oy + 1) * 3 + (ox + 1) set when cell + (ox, oy) is not full.
-  struct Candidate {
-    double mx, my;
-    std::int8_t dx, dy;
-    std::uint16_t free_behind;
-  };
+  // A beam's cached block: the cells within kernel + cache_margin of its endpoint cell at the
+  // anchor pose, plus one cell around them (the "behind" cells of the border), as a bitboard of
+  // full cells, 8 bits per row, block cell (bx, by) at bit by * 8 + bx with the anchor endpoint
+  // cell at (r + 1, r + 1), r = kernel + cache_margin; and the mean endpoint of each full cell.
+  // With the bitboard, the candidates of an evaluated endpoint (full, inside its window, free
+  // behind) are a few AND and shift operations, and only those are visited.
+  static constexpr int kBoardSide = 8;
   struct Window {
-    std::int32_t x = 0, y = 0;    // anchor endpoint cell
-    std::uint16_t first = 0;      // into candidates_
-    std::uint16_t count = kUncached;
+    std::int32_t x = 0, y = 0;  // anchor endpoint cell
+    std::uint64_t full = 0;
+    bool cached = false;
+    std::array<std::int8_t, 2 * kBoardSide * kBoardSide> mean{};  // (mean_x, mean_y) per bit
   };
-  static constexpr std::uint16_t kUncached = 0xFFFF;
+  // Cells around a block centre that lie in the kernel window, per offset of the evaluated
+  // endpoint cell from the anchor's: window_masks_[(ddy + margin) * (2 margin + 1) + ddx + margin].
+  static constexpr int kMaxCacheReach = (kBoardSide - 3) / 2;  // kernel + cache_margin
+  static constexpr int kMaxWindowShifts = (2 * kMaxCacheReach + 1) * (2 * kMaxCacheReach + 1);
 
   ScanMatcherParams p_;
   std::array<Beam, config::kMaxBeams> beams_{};
@@ -175,7 +181,8 @@ class ScanMatcher {
   // tabulated per visit count (exactly the float comparison, without converting per cell).
   std::array<std::uint16_t, 256> min_hits_{};
   std::span<Window> windows_{};
-  std::span<Candidate> candidates_{};
+  std::array<std::uint64_t, kMaxWindowShifts> window_masks_{};
+  bool cacheable_ = false;  // kernel + cache_margin <= kMaxCacheReach
   std::uint64_t anchors_ = 0;
   std::uint64_t second_starts_ = 0, second_wins_ = 0;
 };
