@@ -379,12 +379,13 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
 
 Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations) {
   const double sigma = p_.sigma;
+  const std::size_t stride = static_cast<std::size_t>(p_.climb_stride < 1 ? 1 : p_.climb_stride);
   double ldelta = p_.linear_step, adelta = p_.angular_step;
   Pose2 current = start;
-  MatchResult current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
+  MatchResult current_result = score(map, current, stride, !windows_.empty(), sigma, MatchTerms::kScore);
   if (cache_stale(current_result)) {
     anchor(map, current);
-    current_result = score(map, current, 1, !windows_.empty(), sigma, MatchTerms::kScore);
+    current_result = score(map, current, stride, !windows_.empty(), sigma, MatchTerms::kScore);
   }
   ++evaluations;
   int refinement = 0;
@@ -417,7 +418,7 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
       if (last_move >= 0 && j == (last_move ^ 1)) continue;
       const Pose2& mv = moves[j];
       const Pose2 candidate{current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
-      const MatchResult r = score(map, candidate, 1, !windows_.empty(), sigma, MatchTerms::kScore);
+      const MatchResult r = score(map, candidate, stride, !windows_.empty(), sigma, MatchTerms::kScore);
       ++evaluations;
       if (r.score > best_local_result.score) {
         best_local_result = r;

@@ -44,6 +44,10 @@ struct ScanMatcherParams {
   // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that
   // the refinement takes over, and the climb's finer steps changed nothing on Intel but time.
   int refinements = 2;
+  // The climb scores every climb_stride-th beam. On the nearly flat wide kernel every other beam
+  // finds the same basin (twenty Intel seeds: 0.0687 m mean against 0.0725 m with every beam,
+  // docs/benchmarks/slam.md); the alignment after it uses every beam. 4 lost a seed.
+  int climb_stride = 2;
   // After the climb on the wide kernel, an alignment from its result on the sharp kernel
   // exp(-d^2 / refine_sigma) (0: none): each endpoint is paired with the mean of its best cell,
   // the rigid motion that maximises the kernel-weighted fit is solved in closed form, and that
@@ -135,7 +139,7 @@ class ScanMatcher {
   std::uint64_t second_wins() const { return second_wins_; }
 
  private:
-  // Hill climbing on every beam, scored with the kernel exp(-d^2 / sigma), from the window cache.
+  // Hill climbing on every climb_stride-th beam, scored with the kernel exp(-d^2 / sigma), from the window cache.
   Pose2 climb(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
   // The one evaluation loop behind every score: per beam, the nearest full cell mean in its window
   // (from the window cache with use_cache where it covers the beam, else read from the map; same
