@@ -267,6 +267,48 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference; the window c
   CHECK(cached_beams < total_beams);
 }
 
+TEST_CASE("scan matcher: the bitboard cache matches direct reads for every kernel and margin it supports",
+          "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  const hal::LaserScan scan = f.scan_at(truth, t);
+  // kernel + margin up to 2 fits the 8 x 8 board; beyond it the matcher keeps no cache and
+  // every beam reads the map.
+  for (const auto& [kernel, margin] : {std::pair{1, 1}, std::pair{0, 2}, std::pair{2, 0}, std::pair{0, 0}, std::pair{1, 2}}) {
+    core::ScanMatcherParams p;
+    p.kernel = kernel;
+    p.cache_margin = margin;
+    core::ScanMatcher matcher(p);
+    REQUIRE(matcher.init(f.arena) == core::Status::kOk);
+    matcher.prepare(scan, {}, 0.05);
+    core::Rng rng(5);
+    std::size_t cached_beams = 0;
+    for (int a = 0; a < 10; ++a) {
+      const core::Pose2 anchor{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
+                               truth.theta + 0.05 * (2 * rng.uniform() - 1)};
+      matcher.anchor(f.map, anchor);
+      for (int j = 0; j < 20; ++j) {
+        const core::Pose2 x{anchor.x + 0.12 * (2 * rng.uniform() - 1), anchor.y + 0.12 * (2 * rng.uniform() - 1),
+                            anchor.theta + 0.02 * (2 * rng.uniform() - 1)};
+        const core::MatchResult direct = matcher.evaluate(f.map, x);
+        const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
+        INFO("kernel " << kernel << " margin " << margin);
+        REQUIRE(cached.score == direct.score);
+        REQUIRE(cached.log_likelihood == direct.log_likelihood);
+        REQUIRE(cached.matched == direct.matched);
+        cached_beams += cached.used - cached.direct;
+      }
+    }
+    INFO("kernel " << kernel << " margin " << margin);
+    if (kernel + margin <= 2) {
+      CHECK(cached_beams > 0);
+    } else {
+      CHECK(cached_beams == 0);
+    }
+  }
+}
+
 TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal", "[matcher]") {
   MatcherFixture f;
   core::SlamMap reference;
