@@ -228,81 +228,52 @@ core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserS
 TEST_CASE("scan matcher evaluation agrees with the plain reference; the window cache changes nothing", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
-  core::ScanMatcher matcher;
-  REQUIRE(matcher.init(f.arena) == core::Status::kOk);
   const core::Pose2 truth{6.0, 4.5, 0.3};
   const hal::LaserScan scan = f.scan_at(truth, t);
-  matcher.prepare(scan, {}, 0.05);
-  core::Rng rng(11);
-  std::size_t cached_beams = 0, total_beams = 0;
-  for (int a = 0; a < 20; ++a) {
-    // Anchors up to 10 cm / 0.05 rad from the truth, poses up to 2 cells / 0.03 rad from the anchor
-    // (some beams inside the cache, some outside).
-    const core::Pose2 anchor{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
-                             truth.theta + 0.05 * (2 * rng.uniform() - 1)};
-    matcher.anchor(f.map, anchor);
-    for (int j = 0; j < 30; ++j) {
-      const core::Pose2 x{anchor.x + 0.1 * (2 * rng.uniform() - 1), anchor.y + 0.1 * (2 * rng.uniform() - 1),
-                          anchor.theta + 0.03 * (2 * rng.uniform() - 1)};
-      const core::MatchResult direct = matcher.evaluate(f.map, x);
-      const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
-      const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
-      // The cache only decides where cells are read from: bit-identical results.
-      REQUIRE(cached.score == direct.score);
-      REQUIRE(cached.log_likelihood == direct.log_likelihood);
-      REQUIRE(cached.matched == direct.matched);
-      // The optimised arithmetic (cell units, tabulated fullness, polynomial exp) against the
-      // plain one: the same beams match (up to an endpoint exactly on a cell border), the same
-      // values to rounding.
-      CHECK(std::abs(static_cast<double>(direct.matched) - static_cast<double>(ref.matched)) <= 1.0);
-      CHECK(direct.used == ref.used);
-      CHECK(direct.score == Approx(ref.score).epsilon(1e-3));
-      CHECK(direct.log_likelihood == Approx(ref.log_likelihood).epsilon(1e-3));
-      cached_beams += cached.used - cached.direct;
-      total_beams += cached.used;
-    }
-  }
-  // Both paths were exercised.
-  CHECK(cached_beams > total_beams / 4);
-  CHECK(cached_beams < total_beams);
-}
-
-TEST_CASE("scan matcher: the bitboard cache matches direct reads for every kernel and margin it supports",
-          "[matcher]") {
-  MatcherFixture f;
-  hal::TimeUs t = f.build_map();
-  const core::Pose2 truth{6.0, 4.5, 0.3};
-  const hal::LaserScan scan = f.scan_at(truth, t);
-  // kernel + margin up to 2 fits the 8 x 8 board; beyond it the matcher keeps no cache and
-  // every beam reads the map.
+  // The default (kernel 1, margin 1) and the other shapes the cache's 8 x 8 bitboard holds
+  // (kernel + margin <= 2); beyond it (1 + 2) the matcher keeps no cache and reads the map.
   for (const auto& [kernel, margin] : {std::pair{1, 1}, std::pair{0, 2}, std::pair{2, 0}, std::pair{0, 0}, std::pair{1, 2}}) {
-    core::ScanMatcherParams p;
-    p.kernel = kernel;
-    p.cache_margin = margin;
-    core::ScanMatcher matcher(p);
+    INFO("kernel " << kernel << " margin " << margin);
+    core::ScanMatcherParams params;
+    params.kernel = kernel;
+    params.cache_margin = margin;
+    core::ScanMatcher matcher(params);
     REQUIRE(matcher.init(f.arena) == core::Status::kOk);
     matcher.prepare(scan, {}, 0.05);
-    core::Rng rng(5);
-    std::size_t cached_beams = 0;
-    for (int a = 0; a < 10; ++a) {
+    core::Rng rng(11);
+    std::size_t cached_beams = 0, total_beams = 0;
+    for (int a = 0; a < 20; ++a) {
+      // Anchors up to 10 cm / 0.05 rad from the truth, poses up to 2 cells / 0.03 rad from the
+      // anchor (some beams inside the cache, some outside).
       const core::Pose2 anchor{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
                                truth.theta + 0.05 * (2 * rng.uniform() - 1)};
       matcher.anchor(f.map, anchor);
-      for (int j = 0; j < 20; ++j) {
-        const core::Pose2 x{anchor.x + 0.12 * (2 * rng.uniform() - 1), anchor.y + 0.12 * (2 * rng.uniform() - 1),
-                            anchor.theta + 0.02 * (2 * rng.uniform() - 1)};
+      for (int j = 0; j < 30; ++j) {
+        const core::Pose2 x{anchor.x + 0.1 * (2 * rng.uniform() - 1), anchor.y + 0.1 * (2 * rng.uniform() - 1),
+                            anchor.theta + 0.03 * (2 * rng.uniform() - 1)};
         const core::MatchResult direct = matcher.evaluate(f.map, x);
         const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
-        INFO("kernel " << kernel << " margin " << margin);
+        const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
+        // The cache only decides where cells are read from: bit-identical results.
         REQUIRE(cached.score == direct.score);
         REQUIRE(cached.log_likelihood == direct.log_likelihood);
         REQUIRE(cached.matched == direct.matched);
+        // The optimised arithmetic (cell units, tabulated fullness, polynomial exp) against the
+        // plain one: the same beams match (up to an endpoint exactly on a cell border), the same
+        // values to rounding.
+        CHECK(std::abs(static_cast<double>(direct.matched) - static_cast<double>(ref.matched)) <= 1.0);
+        CHECK(direct.used == ref.used);
+        CHECK(direct.score == Approx(ref.score).epsilon(1e-3));
+        CHECK(direct.log_likelihood == Approx(ref.log_likelihood).epsilon(1e-3));
         cached_beams += cached.used - cached.direct;
+        total_beams += cached.used;
       }
     }
-    INFO("kernel " << kernel << " margin " << margin);
     if (kernel + margin <= 2) {
-      CHECK(cached_beams > 0);
+      // Both paths were exercised (without a margin only poses in the anchor's endpoint cells
+      // are cached).
+      CHECK(cached_beams > (margin > 0 ? total_beams / 4 : 0));
+      CHECK(cached_beams < total_beams);
     } else {
       CHECK(cached_beams == 0);
     }
