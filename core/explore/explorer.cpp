@@ -82,7 +82,10 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
       start_decision();
       break;
     case ExploreState::kDriving: {
-      const double d = std::hypot(target_.x - pose.x, target_.y - pose.y);
+      // Progress along the path, not towards the target: a path through a door behind the
+      // robot first leads away from the target (office, IG_CL: 6-7 of 32-38 decisions ended as
+      // "no progress" that way, and their targets were blacklisted).
+      const double d = progress_.remaining(pose.x, pose.y);
       if (d < best_distance_ - params_.progress_distance) {
         best_distance_ = d;
         last_progress_ = now;
@@ -429,7 +432,8 @@ void Explorer::finish_decision(const Pose2& pose) {
       target_cell_ = c.cell;
       target_frontier_ = frontier_cell;
       target_ = {c.x, c.y};
-      best_distance_ = std::hypot(c.x - pose.x, c.y - pose.y);
+      progress_.reset(path_.span(), pose.x, pose.y);
+      best_distance_ = progress_.remaining(pose.x, pose.y);
       last_progress_ = now_;
       state_ = ExploreState::kDriving;
       new_path_ = true;

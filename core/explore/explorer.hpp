@@ -20,6 +20,7 @@
 
 #include "core/config.hpp"
 #include "core/containers/fixed_vector.hpp"
+#include "core/control/path_progress.hpp"
 #include "core/control/waypoint_follower.hpp"
 #include "core/explore/coverage_map.hpp"
 #include "core/explore/information_gain.hpp"
@@ -67,7 +68,7 @@ struct ExploreParams {
   double look_range = 2.0;
   int settle_looks = 1;
   int max_blocked = 3;             // collision-check stops before a target is given up
-  hal::TimeUs no_progress_timeout = 10'000'000;  // us without getting `progress_distance` closer
+  hal::TimeUs no_progress_timeout = 10'000'000;  // us without `progress_distance` less path to drive (PathProgress)
   double progress_distance = 0.3;  // m
   // The last resort of "no longer changing": the map's total entropy fell by less than
   // `stall_fraction` of itself within `stall_period` of exploring. Five minutes, not one: the
@@ -240,7 +241,8 @@ class Explorer {
   int target_frontier_ = -1;
   bool path_truncated_ = false;
   int blocked_count_ = 0;
-  double best_distance_ = 0.0;
+  double best_distance_ = 0.0;  // least remaining path length so far (progress_)
+  PathProgress progress_;
   hal::TimeUs last_progress_ = 0;
   hal::TimeUs now_ = 0;
   ExploreStats stats_{};
