@@ -325,3 +325,23 @@ TEST_CASE("occupancy entropy is the binary entropy in nats", "[coverage]") {
   CHECK(core::occupancy_entropy(1.0) == 0.0);
   CHECK(core::occupancy_entropy(NAN) == 0.0);
 }
+
+TEST_CASE("with the default model a cell seen once stays above the 1-nat threshold, three times below",
+          "[coverage]") {
+  // What scan counting with n = 1 leaves (thesis table 3.1) can only show as high-entropy cells if
+  // one observation does not already bring a cell below the exploration threshold (1.0 nats,
+  // ExploreParams::entropy_threshold). docs/exploration.md quotes these values.
+  core::GridGeometry g{0.0, 0.0, 0.05, 8, 8};
+  for (const double d : {0.5, 2.0, 5.0, 10.0, 20.0}) {
+    for (const double obs : {0.0, 1.0}) {
+      INFO("distance " << d << " coverage " << obs);
+      Fixture f(11, g);
+      f.map.observe({1, 1}, obs, d);
+      CHECK(f.map.entropy({1, 1}) > 1.2);
+      f.map.observe({1, 1}, obs, d);
+      if (d <= 10.0) CHECK(f.map.entropy({1, 1}) < 1.0);  // twice is enough up to about 13 m
+      f.map.observe({1, 1}, obs, d);
+      CHECK(f.map.entropy({1, 1}) < 1.0);
+    }
+  }
+}
