@@ -9,11 +9,11 @@
 //
 // Speed (docs/benchmarks/slam.md): almost all of an update is spent here, evaluating poses that
 // lie within a cell or two of each other (hill-climbing moves, the proposal's sample grid). So a
-// pose can be evaluated against a *window cache*: for an anchor pose, each beam's full cells in a
-// (2 kernel + 2 margin + 1)^2 block around its endpoint, with their mean endpoints and, per
-// possible "one cell back" direction, whether the cell behind is free. A beam whose window at the
-// evaluated pose lies inside its cached block is scored from that short list; any other beam
-// reads the map. Both paths run the same arithmetic, so a cached evaluation is bit-identical to
+// pose can be evaluated against a *window cache*: for an anchor pose, the fullness of each beam's
+// (2 kernel + 2 margin + 3)^2 block around its endpoint as a bitboard, with the full cells' mean
+// endpoints. A beam whose window at the evaluated pose lies inside its cached block finds its
+// candidates (full, in the window, not full one cell back) with a few bit operations; any other
+// beam reads the map. Both paths run the same arithmetic, so a cached evaluation is bit-identical to
 // a direct one (tested); the cache only changes the cost.
 #include <array>
 #include <cstddef>
@@ -42,7 +42,7 @@ struct ScanMatcherParams {
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
   // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that
-  // the refinement takes over, and the climb's finer steps changed nothing on Intel but time.
+  // the alignment takes over, and the climb's finer steps changed nothing on Intel but time.
   int refinements = 2;
   // The climb scores every climb_stride-th beam. On the nearly flat wide kernel every other beam
   // finds the same basin (twenty Intel seeds: 0.0687 m mean against 0.0725 m with every beam,
