@@ -9,43 +9,34 @@
 #include <vector>
 
 #include "core/explore/explorer.hpp"
+#include "tests/support/explorer_grid.hpp"
 
 namespace {
 
 struct Crafted {
-  std::vector<std::byte> buffer = std::vector<std::byte>(std::size_t{40} << 20);
-  core::Arena arena{buffer};
-  std::unique_ptr<core::Explorer> explorer = std::make_unique<core::Explorer>();
-  core::GridGeometry g{0.0, 0.0, 0.05, 400, 160};  // 20 m x 8 m
+  test_support::ExplorerGrid grid;
 
-  explicit Crafted(core::ExploreParams p) {
-    REQUIRE(explorer->init(arena, g, p, nullptr) == core::Status::kOk);
-    core::CoverageMap& m = explorer->coverage_for_test();
-    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
-      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
-        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
-          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
-    };
+  explicit Crafted(core::ExploreParams p) : grid(p, {0.0, 0.0, 0.05, 400, 160}) {  // 20 m x 8 m
     // Corridor from x = 2 to 12 m, 2 m wide, walled above and below; explored.
-    fill(2.0, 3.0, 12.0, 5.0, 0.0);
-    fill(2.0, 2.6, 12.0, 3.0, 1.0);
-    fill(2.0, 5.0, 12.0, 5.4, 1.0);
+    grid.fill(2.0, 3.0, 12.0, 5.0, 0.0);
+    grid.fill(2.0, 2.6, 12.0, 3.0, 1.0);
+    grid.fill(2.0, 5.0, 12.0, 5.4, 1.0);
     // The near end (x < 2) is a 1 m deep pocket closed by an explored wall at x = 1.
-    fill(0.6, 2.6, 1.0, 5.4, 1.0);
-    fill(1.0, 2.6, 2.0, 3.0, 1.0);
-    fill(1.0, 5.0, 2.0, 5.4, 1.0);
+    grid.fill(0.6, 2.6, 1.0, 5.4, 1.0);
+    grid.fill(1.0, 2.6, 2.0, 3.0, 1.0);
+    grid.fill(1.0, 5.0, 2.0, 5.4, 1.0);
     // Beyond x = 12 m lies 8 m of unexplored hall.
     hal::LaserScan none;  // marks that a scan has arrived
-    explorer->integrate(none, {4.0, 4.0, 0.0}, {});
+    grid.explorer->integrate(none, {4.0, 4.0, 0.0}, {});
   }
 
   // Steps decisions until the explorer has a target; returns it.
   core::Waypoint decide(const core::Pose2& pose) {
-    for (int i = 0; i < 10000 && !explorer->has_target() && !explorer->done(); ++i) {
-      (void)explorer->step(i * 10'000, pose, false, false);
+    for (int i = 0; i < 10000 && !grid.explorer->has_target() && !grid.explorer->done(); ++i) {
+      (void)grid.explorer->step(i * 10'000, pose, false, false);
     }
-    REQUIRE(explorer->has_target());
-    return explorer->target();
+    REQUIRE(grid.explorer->has_target());
+    return grid.explorer->target();
   }
 };
 
@@ -75,7 +66,7 @@ TEST_CASE("IG_WIN keeps to its window; IG_CL's alpha moves the choice between CL
 TEST_CASE("the chosen path starts at the robot, stays in the corridor and ends at the target", "[explore][explorer]") {
   Crafted c(with(core::Strategy::kInfoGain));
   const core::Waypoint t = c.decide({4.0, 4.0, 0.0});
-  const auto path = c.explorer->path();
+  const auto path = c.grid.explorer->path();
   REQUIRE(!path.empty());
   CHECK(path.back().x == Approx(t.x));
   CHECK(path.back().y == Approx(t.y));
@@ -93,11 +84,9 @@ TEST_CASE("the snapshot is the per-cell summary of the coverage map, partial edg
     core::ExploreParams p = with(s);
     p.count_n = 2;
     p.frontier_block_occupancy = block_occupancy;
-    std::vector<std::byte> buffer(std::size_t{8} << 20);
-    core::Arena arena{buffer};
-    auto e = std::make_unique<core::Explorer>();
-    const core::GridGeometry g{0.0, 0.0, 0.05, 101, 77};
-    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
+    test_support::ExplorerGrid grid(p, {0.0, 0.0, 0.05, 101, 77}, std::size_t{8} << 20);
+    auto& e = grid.explorer;
+    const core::GridGeometry& g = grid.g;
     core::CoverageMap& m = e->coverage_for_test();
     unsigned state = 1;
     const auto next = [&] { return (state = state * 1103515245u + 12345u) >> 16; };
@@ -158,20 +147,11 @@ TEST_CASE("a frontier behind a wall is not viewed through the wall", "[explore][
   // the robot to the wall's near side.
   for (const core::Strategy s : {core::Strategy::kClosest, core::Strategy::kInfoGainClosest}) {
     INFO(core::to_string(s));
-    std::vector<std::byte> buffer(std::size_t{40} << 20);
-    core::Arena arena{buffer};
-    auto e = std::make_unique<core::Explorer>();
-    const core::GridGeometry g{0.0, 0.0, 0.05, 200, 160};
-    REQUIRE(e->init(arena, g, with(s), nullptr) == core::Status::kOk);
-    core::CoverageMap& m = e->coverage_for_test();
-    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
-      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
-        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
-          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
-    };
-    fill(1.6, 1.6, 6.4, 6.4, 1.0);  // walls, then the room's inside over them
-    fill(2.0, 2.0, 6.0, 6.0, 0.0);
-    fill(6.4, 2.0, 6.6, 6.0, 0.0);  // the strip behind the right wall
+    test_support::ExplorerGrid grid(with(s), {0.0, 0.0, 0.05, 200, 160});
+    auto& e = grid.explorer;
+    grid.fill(1.6, 1.6, 6.4, 6.4, 1.0);  // walls, then the room's inside over them
+    grid.fill(2.0, 2.0, 6.0, 6.0, 0.0);
+    grid.fill(6.4, 2.0, 6.6, 6.0, 0.0);  // the strip behind the right wall
     hal::LaserScan none;
     e->integrate(none, {4.0, 4.0, 0.0}, {});
     for (int i = 0; i < 10000 && !e->has_target() && !e->done(); ++i) (void)e->step(i * 10'000, {4.0, 4.0, 0.0}, false, false);
@@ -192,20 +172,11 @@ TEST_CASE("a frontier looked at from its target and still there is settled: expl
     INFO("settle_looks " << settle_looks);
     core::ExploreParams p = with(core::Strategy::kClosest);
     p.settle_looks = settle_looks;
-    std::vector<std::byte> buffer(std::size_t{40} << 20);
-    core::Arena arena{buffer};
-    auto e = std::make_unique<core::Explorer>();
-    const core::GridGeometry g{0.0, 0.0, 0.05, 200, 160};
-    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
-    core::CoverageMap& m = e->coverage_for_test();
-    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
-      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
-        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
-          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
-    };
-    fill(1.6, 1.6, 6.4, 6.4, 1.0);
-    fill(2.0, 2.0, 6.0, 6.0, 0.0);
-    fill(6.0, 3.7, 6.4, 4.3, 0.0);  // the gap
+    test_support::ExplorerGrid grid(p, {0.0, 0.0, 0.05, 200, 160});
+    auto& e = grid.explorer;
+    grid.fill(1.6, 1.6, 6.4, 6.4, 1.0);
+    grid.fill(2.0, 2.0, 6.0, 6.0, 0.0);
+    grid.fill(6.0, 3.7, 6.4, 4.3, 0.0);  // the gap
     // A scan whose beams carry nothing: it sets the laser's field of view (180 degrees).
     hal::LaserScan scan;
     scan.angle_min = static_cast<float>(-M_PI / 2);
@@ -244,11 +215,9 @@ TEST_CASE("beams enter the coverage map up to coverage_range: nearer cells passe
     INFO("coverage_range " << range);
     core::ExploreParams p = with(core::Strategy::kClosest);
     p.coverage_range = range;
-    std::vector<std::byte> buffer(std::size_t{40} << 20);
-    core::Arena arena{buffer};
-    auto e = std::make_unique<core::Explorer>();
-    const core::GridGeometry g{0.0, 0.0, 0.05, 400, 160};  // 20 m x 8 m
-    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
+    test_support::ExplorerGrid grid(p, {0.0, 0.0, 0.05, 400, 160});  // 20 m x 8 m
+    auto& e = grid.explorer;
+    const core::GridGeometry& g = grid.g;
     hal::LaserScan scan;
     scan.angle_min = 0.0f;
     scan.angle_increment = 0.1f;

@@ -8,6 +8,7 @@
 
 #include "core/control/path_progress.hpp"
 #include "core/explore/explorer.hpp"
+#include "tests/support/explorer_grid.hpp"
 
 TEST_CASE("the remaining path length falls along a detour whose target gets no nearer", "[explore][path]") {
   // Up 3 m, across 1 m, down 3 m: the target (1, 0) is 1 m from the start in a straight line.
@@ -43,23 +44,14 @@ TEST_CASE("a robot following a detour keeps its target; one standing still gives
     INFO("moving " << moving);
     core::ExploreParams p;
     p.selection.strategy = core::Strategy::kClosest;
-    std::vector<std::byte> buffer(std::size_t{40} << 20);
-    core::Arena arena{buffer};
-    auto e = std::make_unique<core::Explorer>();
-    const core::GridGeometry g{0.0, 0.0, 0.05, 160, 120};  // 8 m x 6 m
-    REQUIRE(e->init(arena, g, p, nullptr) == core::Status::kOk);
-    core::CoverageMap& m = e->coverage_for_test();
-    const auto fill = [&](double x0, double y0, double x1, double y1, double coverage) {
-      for (int y = g.cell_of(0, y0).y; y < g.cell_of(0, y1).y; ++y)
-        for (int x = g.cell_of(x0, 0).x; x < g.cell_of(x1, 0).x; ++x)
-          for (int k = 0; k < 6; ++k) m.observe({x, y}, coverage, 1.0);
-    };
-    fill(0.1, 0.1, 0.5, 5.9, 1.0);  // left, top and right walls
-    fill(0.1, 5.5, 7.9, 5.9, 1.0);
-    fill(7.5, 0.1, 7.9, 5.9, 1.0);
-    fill(0.1, 0.1, 4.2, 0.5, 1.0);  // the bottom wall's left half only
-    fill(0.5, 0.5, 7.5, 5.5, 0.0);
-    fill(3.8, 0.1, 4.2, 4.0, 1.0);  // the dividing wall
+    test_support::ExplorerGrid grid(p, {0.0, 0.0, 0.05, 160, 120});  // 8 m x 6 m
+    auto& e = grid.explorer;
+    grid.fill(0.1, 0.1, 0.5, 5.9, 1.0);  // left, top and right walls
+    grid.fill(0.1, 5.5, 7.9, 5.9, 1.0);
+    grid.fill(7.5, 0.1, 7.9, 5.9, 1.0);
+    grid.fill(0.1, 0.1, 4.2, 0.5, 1.0);  // the bottom wall's left half only
+    grid.fill(0.5, 0.5, 7.5, 5.5, 0.0);
+    grid.fill(3.8, 0.1, 4.2, 4.0, 1.0);  // the dividing wall
     hal::LaserScan none;
     const core::Pose2 start{2.0, 1.0, M_PI / 2};
     e->integrate(none, start, {});
