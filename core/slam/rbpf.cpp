@@ -110,17 +110,36 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     Particle& p = current_[i];
     p.pose = new_poses_[i];
     p.log_weight += scale * gains_[i];
-    p.map.integrate(scan, p.pose, params_.beams);
     const NodeHandle leaf = trajectories_.add(p.leaf, p.pose, stamp);
     trajectories_.release(p.leaf);
     p.leaf = leaf;
-    twin_[i] = i;  // every map changed: no two particles are alike any more
+    twin_[i] = i;  // every pose was drawn anew: no two particles are alike any more
   }
   last_odometry_ = odometry;
   ++stats_.updates;
   normalize();
+  // Resampling comes before the map update: the scan goes only into the maps that survive, and
+  // into each survivor's map once however many copies of it were drawn (the copies share its
+  // pose, so their maps would come out alike). Only the order differs from resampling after
+  // the update; the maps, poses and weights are the same.
   if (stats_.last_neff < params_.resample_threshold * static_cast<double>(n)) resample();
+  integrate_scan(scan);
   return UpdateResult::kUpdated;
+}
+
+void Rbpf::integrate_scan(const hal::LaserScan& scan) {
+  // Copies are contiguous (twin_ of a copy is the first of its group). They drop their shared
+  // patches before the first writes, so the first may be the only holder and write in place;
+  // then they share its result. This needs no more patches than every particle integrating on
+  // its own, which is what enough_capacity() counted.
+  const std::size_t n = params_.particles;
+  for (std::size_t i = 0; i < n;) {
+    std::size_t end = i + 1;
+    while (end < n && twin_[end] == i) current_[end++].map.patches().clear();
+    current_[i].map.integrate(scan, current_[i].pose, params_.beams);
+    for (std::size_t j = i + 1; j < end; ++j) current_[j].map.share_from(current_[i].map);
+    i = end;
+  }
 }
 
 void Rbpf::log_gated(const Pose2& odometry, hal::TimeUs stamp) {

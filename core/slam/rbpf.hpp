@@ -135,6 +135,8 @@ class Rbpf {
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
   void resample();
+  // The scan into every particle's map at its pose (after resampling).
+  void integrate_scan(const hal::LaserScan& scan);
 
   RbpfParams params_{};
   OdometryMotionModel motion_;

@@ -29,9 +29,10 @@ struct FilterRig {
   sim::SimLaser laser;
   core::Rng noise{5};
 
-  explicit FilterRig(std::size_t particles, std::size_t pool = 4096) {
+  explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5) {
     core::RbpfParams p;
     p.particles = particles;
+    p.resample_threshold = resample_threshold;
     p.start = {2.0, 7.5, 0.0};
     p.map_geometry = {0.0, 0.0, 0.05, 512, 256};
     p.patch_pool_size = pool;
@@ -245,4 +246,52 @@ TEST_CASE("rbpf: copies of one particle share one match and proposal; only the d
     many.step(2);
     CHECK(many.filter->stats().evaluations - before > 6 * before);
   }
+}
+
+TEST_CASE("rbpf: the scan goes into each resampled survivor's map once; its copies share the result", "[rbpf]") {
+  // Two filters on the same inputs and seed: one resamples as soon as the weights differ at
+  // all (the first update leaves them equal: every particle drew from the same proposal), one
+  // never. Up to the third update's draws both take the same random numbers, so each survivor
+  // of that resampling must end with exactly the map of the particle it was drawn from in the
+  // other filter; but with copies, the scan went into that map once.
+  constexpr std::size_t kN = 12;
+  FilterRig always(kN, 4096, 0.99), never(kN, 4096, 0.0);
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(always.step(i) != core::UpdateResult::kRefused);
+    REQUIRE(never.step(i) != core::UpdateResult::kRefused);
+  }
+  REQUIRE(always.filter->stats().resamplings == 1);
+  REQUIRE(never.filter->stats().resamplings == 0);
+  std::set<double> survivors;
+  for (std::size_t i = 0; i < kN; ++i) {
+    const core::Pose2& pose = always.filter->pose(i);
+    survivors.insert(pose.x);
+    std::size_t parent = kN;
+    for (std::size_t j = 0; j < kN; ++j) {
+      if (never.filter->pose(j).x == pose.x && never.filter->pose(j).y == pose.y) parent = j;
+    }
+    REQUIRE(parent < kN);
+    const core::SlamMap& a = always.filter->map(i);
+    const core::SlamMap& b = never.filter->map(parent);
+    std::size_t differing = 0;
+    for (int y = 0; y < a.geometry().height; ++y) {
+      for (int x = 0; x < a.geometry().width; ++x) {
+        const core::SlamCell ca = a.cell({x, y}), cb = b.cell({x, y});
+        differing += (ca.hits != cb.hits || ca.visits != cb.visits || ca.mean_x != cb.mean_x || ca.mean_y != cb.mean_y);
+      }
+    }
+    CHECK(differing == 0);
+    // Copies hold the very same patches.
+    for (std::size_t j = 0; j < i; ++j) {
+      if (always.filter->pose(j).x != pose.x) continue;
+      const auto& pa = always.filter->map(i).patches();
+      const auto& pb = always.filter->map(j).patches();
+      for (int py = 0; py < pa.patches_y(); ++py) {
+        for (int px = 0; px < pa.patches_x(); ++px) CHECK(pa.patch(px, py) == pb.patch(px, py));
+      }
+    }
+  }
+  REQUIRE(survivors.size() < kN);
+  // Fewer maps written, fewer patches cloned at the peak.
+  CHECK(always.filter->patch_pool().high_water() < never.filter->patch_pool().high_water());
 }
