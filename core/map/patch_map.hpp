@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <span>
+#include <type_traits>
 
 #include "core/config.hpp"
 #include "core/grid/grid_geometry.hpp"
@@ -16,11 +17,18 @@
 
 namespace core {
 
-template <typename Cell>
+template <typename Cell, typename Summary = NoPatchSummary>
 class PatchMap {
  public:
+  using Pool = PatchPool<Cell, Summary>;
+  // A patch made writable: its cells (row-major, kPatchSide wide) and its summary.
+  struct WritablePatch {
+    Cell* cells = nullptr;
+    Summary* summary = nullptr;
+  };
+
   // `geometry` must be a whole number of patches per axis, within the compile-time extent.
-  Status init(Arena& arena, PatchPool<Cell>& pool, const GridGeometry& geometry, const char* module) {
+  Status init(Arena& arena, Pool& pool, const GridGeometry& geometry, const char* module) {
     if (geometry.width <= 0 || geometry.height <= 0 || geometry.width % config::kPatchSide != 0 ||
         geometry.height % config::kPatchSide != 0 || geometry.width > config::kMaxMapCellsPerAxis ||
         geometry.height > config::kMaxMapCellsPerAxis || !(geometry.resolution > 0.0)) {
@@ -47,18 +55,14 @@ class PatchMap {
 
   // Writable cell, or nullptr when outside the map or the pool is exhausted.
   Cell* mutable_cell(CellIndex c) {
-    if (!contains(c)) return nullptr;
-    PatchHandle& h = table_[patch_index(c)];
-    if (h == kNoPatch) {
-      h = pool_->allocate();
-      if (h == kNoPatch) return nullptr;
-    } else if (pool_->shared(h)) {
-      const PatchHandle copy = pool_->clone(h);
-      if (copy == kNoPatch) return nullptr;
-      pool_->release(h);
-      h = copy;
-    }
-    return pool_->cells(h) + cell_offset(c);
+    const PatchHandle h = writable_handle(c);
+    return h == kNoPatch ? nullptr : pool_->cells(h) + cell_offset(c);
+  }
+  // The writable patch holding cell c (nulls when outside the map or the pool is exhausted).
+  WritablePatch mutable_patch(CellIndex c) requires(!std::is_empty_v<Summary>) {
+    const PatchHandle h = writable_handle(c);
+    if (h == kNoPatch) return {};
+    return {pool_->cells(h), &pool_->summary(h)};
   }
 
   // Share every patch of `other` (same pool and geometry): the O(patches) map copy of resampling.
@@ -87,9 +91,29 @@ class PatchMap {
     const PatchHandle h = table_[patch_index(c)];
     return h == kNoPatch ? nullptr : pool_->cells(h);
   }
-  const PatchPool<Cell>& pool() const { return *pool_; }
+  // The summary of the patch holding cell c, or nullptr when never written; c inside the map.
+  const Summary* patch_summary_of(CellIndex c) const requires(!std::is_empty_v<Summary>) {
+    const PatchHandle h = table_[patch_index(c)];
+    return h == kNoPatch ? nullptr : &pool_->summary(h);
+  }
+  const Pool& pool() const { return *pool_; }
 
  private:
+  // The handle of cell c's patch after allocating it or cloning it out of sharing.
+  PatchHandle writable_handle(CellIndex c) {
+    if (!contains(c)) return kNoPatch;
+    PatchHandle& h = table_[patch_index(c)];
+    if (h == kNoPatch) {
+      h = pool_->allocate();
+    } else if (pool_->shared(h)) {
+      const PatchHandle copy = pool_->clone(h);
+      if (copy == kNoPatch) return kNoPatch;
+      pool_->release(h);
+      h = copy;
+    }
+    return h;
+  }
+
   std::size_t patch_index(CellIndex c) const {
     return static_cast<std::size_t>(c.y >> config::kPatchSideLog2) * patches_x_ + (c.x >> config::kPatchSideLog2);
   }
@@ -98,7 +122,7 @@ class PatchMap {
     return static_cast<std::size_t>(c.y & kMask) * config::kPatchSide + (c.x & kMask);
   }
 
-  PatchPool<Cell>* pool_ = nullptr;
+  Pool* pool_ = nullptr;
   std::span<PatchHandle> table_{};
   GridGeometry geometry_{};
   int patches_x_ = 0;

@@ -22,7 +22,11 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
       std::lround(p.sample_range_theta / p.sample_step_theta) > config::kMaxProposalStepsPerSide) {
     return Status::kInvalidArgument;
   }
+  if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
+    return Status::kInvalidArgument;
+  }
   params_ = p;
+  full_rule_ = FullCellRule(p.fullness);
   motion_ = OdometryMotionModel(p.motion);
   matcher_.set_params(p.matcher);
   rng_.reseed(p.seed);
@@ -34,8 +38,8 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   gated_ = arena.carve<GatedScan>(p.gated_log_capacity, "slam_gated_log");
   if (gated_.empty() && p.gated_log_capacity != 0) return Status::kCapacityExceeded;
   for (std::size_t i = 0; i < p.particles; ++i) {
-    if ((s = set_a_[i].map.init(arena, pool_, p.map_geometry)) != Status::kOk) return s;
-    if ((s = set_b_[i].map.init(arena, pool_, p.map_geometry)) != Status::kOk) return s;
+    if ((s = set_a_[i].map.init(arena, pool_, p.map_geometry, full_rule_)) != Status::kOk) return s;
+    if ((s = set_b_[i].map.init(arena, pool_, p.map_geometry, full_rule_)) != Status::kOk) return s;
   }
   patch_grid_ = p.map_geometry;
   patch_grid_.resolution *= config::kPatchSide;
@@ -135,7 +139,7 @@ void Rbpf::integrate_scan(const hal::LaserScan& scan) {
   const std::size_t n = params_.particles;
   for (std::size_t i = 0; i < n;) {
     std::size_t end = i + 1;
-    while (end < n && twin_[end] == i) current_[end++].map.patches().clear();
+    while (end < n && twin_[end] == i) current_[end++].map.clear();
     current_[i].map.integrate(scan, current_[i].pose, params_.beams);
     for (std::size_t j = i + 1; j < end; ++j) current_[j].map.share_from(current_[i].map);
     i = end;
@@ -249,7 +253,7 @@ bool Rbpf::enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> po
   for (std::size_t i = 0; i < poses.size(); ++i) {
     std::fill(touched_.begin(), touched_.end(), 0);
     const Pose2 sensor = compose(poses[i], params_.beams.laser_mount);
-    const PatchMap<SlamCell>& m = current_[i].map.patches();
+    const SlamPatchMap& m = current_[i].map.patches();
     for (std::size_t b = 0; b < beams; ++b) {
       double ex = 0.0, ey = 0.0;
       bool hit = false;
@@ -302,7 +306,7 @@ void Rbpf::resample() {
   // Copies of one particle are alike until the next update changes them (twin_).
   for (std::size_t i = 0; i < n; ++i) twin_[i] = (i > 0 && selected_[i] == selected_[i - 1]) ? twin_[i - 1] : i;
   for (std::size_t i = 0; i < n; ++i) {
-    current_[i].map.patches().clear();
+    current_[i].map.clear();
     trajectories_.release(current_[i].leaf);
     current_[i].leaf = kNoNode;
   }

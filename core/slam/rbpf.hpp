@@ -30,6 +30,7 @@ struct RbpfParams {
   std::size_t particles = 30;
   MotionModelParams motion{};
   ScanMatcherParams matcher{};
+  double fullness = kDefaultFullness;  // occupancy above which a map cell can match a beam (GMapping)
   BeamModelParams beams{};            // map update
   double linear_update = 1.0;          // m travelled before the next update (GMapping linearUpdate)
   double angular_update = 0.5;         // rad turned (GMapping angularUpdate)
@@ -49,8 +50,9 @@ struct RbpfParams {
   std::uint64_t seed = 1;
   GridGeometry map_geometry{};
   // Sized so the default configuration (30 particles, 102.4 m map) reserves under 64 MiB; runs
-  // with more particles get more (firmware/run/slam_setup.cpp).
-  std::size_t patch_pool_size = 15000;
+  // with more particles get more (firmware/run/slam_setup.cpp). 4232 bytes per patch (cells,
+  // full-cell bits, count, free-list entry).
+  std::size_t patch_pool_size = 14500;
   std::size_t trajectory_nodes = 65536;
   // Scans skipped by the update gating, logged for trajectory.txt (see GatedScan): 24 bytes each,
   // 384 KiB; a longer run counts the rest in unlogged_scans. Intel has 121, FR079 4222, a 15-min
@@ -105,7 +107,7 @@ class Rbpf {
   const TrajectoryPool& trajectories() const { return trajectories_; }
   const ScanMatcher& matcher() const { return matcher_; }
   std::span<const GatedScan> gated_scans() const { return {gated_.data(), gated_count_}; }
-  const PatchPool<SlamCell>& patch_pool() const { return pool_; }
+  const SlamPatchPool& patch_pool() const { return pool_; }
   std::span<const double> normalized_weights() const { return {weights_.data(), params_.particles}; }
   const RbpfStats& stats() const { return stats_; }
   const RbpfParams& params() const { return params_; }
@@ -142,7 +144,8 @@ class Rbpf {
   OdometryMotionModel motion_;
   ScanMatcher matcher_;
   Rng rng_;
-  PatchPool<SlamCell> pool_;
+  SlamPatchPool pool_;
+  FullCellRule full_rule_{kDefaultFullness};  // which cells can match, for every map
   TrajectoryPool trajectories_;
   // Two particle sets: resampling writes the survivors into the other set, then swaps.
   std::array<Particle, config::kMaxParticles> set_a_{};

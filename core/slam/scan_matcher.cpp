@@ -50,10 +50,12 @@ inline void mean_of(int x, int y, std::int8_t mean_x, std::int8_t mean_y, double
 }
 
 // Reads cells of one map, through a single patch pointer when a block of cells lies in one
-// patch (the common case: 32 x 32-cell patches, 3 x 3 windows).
+// patch (the common case: 32 x 32-cell patches, 3 x 3 windows); there the full-cell bits of
+// the patch answer the fullness tests.
 struct Reader {
-  const PatchMap<SlamCell>& map;
+  const SlamPatchMap& map;
   const SlamCell* patch = nullptr;
+  const std::uint32_t* rows = nullptr;  // the patch's full-cell bits, row by row
   int base_x = 0, base_y = 0;
   bool fast = false;
 
@@ -67,34 +69,68 @@ struct Reader {
     base_x = x - lx;
     base_y = y - ly;
     patch = map.patch_cells_of({x, y});
-    return patch != nullptr;
+    if (patch == nullptr) return false;
+    rows = map.patch_summary_of({x, y})->rows.data();
+    return true;
   }
   SlamCell at(int x, int y) const {
     return fast ? patch[(y - base_y) * config::kPatchSide + (x - base_x)] : map.get({x, y});
   }
+  // Full cells of row y from column x on, `count` (< 32) of them as the low bits: from the
+  // focused patch after a fast focus, else from whichever patches the cells lie in.
+  std::uint32_t full_bits(int x, int y, int count) const {
+    const std::uint32_t mask = (std::uint32_t{1} << count) - 1;
+    if (fast) return (rows[y - base_y] >> (x - base_x)) & mask;
+    constexpr int kMask = config::kPatchSide - 1;
+    std::uint32_t out = 0;
+    for (int i = 0; i < count;) {
+      // Cells x + i ... x + i + n - 1 lie in one patch, so all inside the map or all outside
+      // (the map is whole patches); outside, nothing is full.
+      const int cx = x + i, lx = cx & kMask;
+      const int n = std::min(count - i, config::kPatchSide - lx);
+      if (map.contains({cx, y})) {
+        if (const SlamPatchBits* bits = map.patch_summary_of({cx, y})) {
+          out |= ((bits->rows[static_cast<std::size_t>(y & kMask)] >> lx) << i) & mask;
+        }
+      }
+      i += n;
+    }
+    return out;
+  }
 };
+
+// The nearest full cell mean to the endpoint (gx, gy) among the cells of `candidates` (bits from
+// column x0 of row y), each read once; updates best / best_x / best_y.
+inline void nearest_mean(const Reader& reader, int x0, int y, std::uint32_t candidates, double gx, double gy,
+                         double& best, double& best_x, double& best_y) {
+  while (candidates != 0) {
+    const int x = x0 + std::countr_zero(candidates);
+    candidates &= candidates - 1;
+    const SlamCell cell = reader.at(x, y);
+    double mx = 0.0, my = 0.0;
+    mean_of(x, y, cell.mean_x, cell.mean_y, mx, my);
+    const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+    if (d2 < best) {
+      best = d2;
+      best_x = mx;
+      best_y = my;
+    }
+  }
+}
 
 // One beam scored by reading the map: the smallest d^2 (cells^2) over the kernel window around
 // endpoint cell (hx, hy), whose "one cell back" neighbour is (ox, oy) away; kNoMatch if none.
-inline double direct_beam(Reader& reader, const std::uint16_t* min_hits, int k, int hx, int hy, int ox, int oy,
-                          double gx, double gy, double& best_x, double& best_y) {
+// Candidates are visited row by row, left to right, on both paths (the same minimum on ties).
+inline double direct_beam(Reader& reader, int k, int hx, int hy, int ox, int oy, double gx, double gy,
+                          double& best_x, double& best_y) {
   double best = kNoMatch;
   if (!reader.focus(hx, hy, k + 1)) return best;
+  const int side = 2 * k + 1;
   for (int y = hy - k; y <= hy + k; ++y) {
-    for (int x = hx - k; x <= hx + k; ++x) {
-      const SlamCell cell = reader.at(x, y);
-      if (cell.hits < min_hits[cell.visits]) continue;
-      const SlamCell behind = reader.at(x + ox, y + oy);
-      if (behind.hits >= min_hits[behind.visits]) continue;
-      double mx = 0.0, my = 0.0;
-      mean_of(x, y, cell.mean_x, cell.mean_y, mx, my);
-      const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
-      if (d2 < best) {
-        best = d2;
-        best_x = mx;
-        best_y = my;
-      }
-    }
+    const std::uint32_t full = reader.full_bits(hx - k, y, side);
+    if (full == 0) continue;
+    const std::uint32_t candidates = full & ~reader.full_bits(hx - k + ox, y + oy, side);
+    nearest_mean(reader, hx - k, y, candidates, gx, gy, best, best_x, best_y);
   }
   return best;
 }
@@ -103,14 +139,7 @@ inline double direct_beam(Reader& reader, const std::uint16_t* min_hits, int k, 
 
 void ScanMatcher::set_params(const ScanMatcherParams& p) {
   p_ = p;
-  // GMapping's fullness test in float, hits > fullness * visits, evaluated once per visit count.
-  const float fullness = static_cast<float>(p_.fullness);
-  min_hits_[0] = 256;  // never visited: never full
-  for (int v = 1; v < 256; ++v) {
-    int h = 0;
-    while (h < 256 && !(static_cast<float>(h) > fullness * static_cast<float>(v))) ++h;
-    min_hits_[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(h);
-  }
+  p_.kernel = std::clamp(p_.kernel, 0, kMaxKernel);  // Rbpf::init refuses others; a defence here
   const int k = p_.kernel, m = p_.cache_margin;
   cacheable_ = k >= 0 && m >= 0 && k + m <= kMaxCacheReach;
   window_masks_.fill(0);
@@ -210,12 +239,15 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
     w.full = 0;
     w.cached = true;
     if (!reader.focus(w.x, w.y, r + 1)) continue;  // a never-written patch: nothing is full
+    const int x0 = w.x - r - 1, y0 = w.y - r - 1;
     for (int y = 0; y < side; ++y) {
-      for (int x = 0; x < side; ++x) {
-        const SlamCell c = reader.at(w.x - r - 1 + x, w.y - r - 1 + y);
-        if (c.hits < min_hits_[c.visits]) continue;
+      std::uint64_t row = reader.full_bits(x0, y0 + y, side);
+      w.full |= row << (y * kBoardSide);
+      while (row != 0) {
+        const int x = std::countr_zero(row);
+        row &= row - 1;
+        const SlamCell c = reader.at(x0 + x, y0 + y);
         const int bit = y * kBoardSide + x;
-        w.full |= std::uint64_t{1} << bit;
         w.mean[static_cast<std::size_t>(2 * bit)] = c.mean_x;
         w.mean[static_cast<std::size_t>(2 * bit + 1)] = c.mean_y;
       }
@@ -268,7 +300,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
       }
       sink.beam(b, best, best_x, best_y, /*direct=*/false);
     } else {
-      best = direct_beam(reader, min_hits_.data(), k, hx, hy, ox, oy, gx, gy, best_x, best_y);
+      best = direct_beam(reader, k, hx, hy, ox, oy, gx, gy, best_x, best_y);
       sink.beam(b, best, best_x, best_y, /*direct=*/true);
     }
   }

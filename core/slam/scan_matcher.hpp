@@ -35,8 +35,7 @@ struct ScanMatcherParams {
   // Log-likelihood of a beam that matches nothing: GMapping's nullLikelihood (-0.5) divided by
   // lsigma, which is what its likelihoodAndScore() adds (noHit = nullLikelihood / lsigma).
   double null_likelihood = -0.5 / 0.075;
-  int kernel = 1;                   // window half-size in cells: GMapping `kernelSize`
-  double fullness = 0.1;            // occupancy above which a cell can match (GMapping)
+  int kernel = 1;                   // window half-size in cells: GMapping `kernelSize` (at most kMaxKernel)
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
@@ -95,6 +94,9 @@ struct MatchResult {
 
 class ScanMatcher {
  public:
+  // A window row (2 kernel + 1 cells) is read as one 32-bit word of full-cell bits.
+  static constexpr int kMaxKernel = 15;
+
   explicit ScanMatcher(const ScanMatcherParams& p = {}) { set_params(p); }
   void set_params(const ScanMatcherParams& p);
   const ScanMatcherParams& params() const { return p_; }
@@ -181,9 +183,6 @@ class ScanMatcher {
   std::array<Beam, config::kMaxBeams> beams_{};
   std::size_t count_ = 0;
   double resolution_ = 0.05;
-  // full(cell) <=> cell.hits >= min_hits_[cell.visits]: GMapping's occupancy > fullness test
-  // tabulated per visit count (exactly the float comparison, without converting per cell).
-  std::array<std::uint16_t, 256> min_hits_{};
   std::span<Window> windows_{};
   std::array<std::uint64_t, kMaxWindowShifts> window_masks_{};
   bool cacheable_ = false;  // kernel + cache_margin <= kMaxCacheReach

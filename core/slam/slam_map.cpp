@@ -37,20 +37,26 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
   std::size_t refused = 0;
   constexpr int kMask = config::kPatchSide - 1;
   int patch_x = -1, patch_y = -1;
-  SlamCell* cells = nullptr;  // the writable patch of (patch_x, patch_y)
+  SlamPatchMap::WritablePatch patch{};  // the writable patch of (patch_x, patch_y)
+  // The cell c in the writable patch, or nullptr when refused.
   const auto writable = [&](CellIndex c) -> SlamCell* {
     if ((c.x >> config::kPatchSideLog2) != patch_x || (c.y >> config::kPatchSideLog2) != patch_y) {
-      SlamCell* first = map_.mutable_cell(c);
-      if (first == nullptr) {
+      patch = map_.mutable_patch(c);
+      if (patch.cells == nullptr) {
         ++refused;
         patch_x = patch_y = -1;
         return nullptr;
       }
       patch_x = c.x >> config::kPatchSideLog2;
       patch_y = c.y >> config::kPatchSideLog2;
-      cells = first - ((c.y & kMask) * config::kPatchSide + (c.x & kMask));
     }
-    return &cells[(c.y & kMask) * config::kPatchSide + (c.x & kMask)];
+    return &patch.cells[(c.y & kMask) * config::kPatchSide + (c.x & kMask)];
+  };
+  const FullCellRule& rule = *rule_;
+  const auto update_bit = [&](CellIndex c, const SlamCell& s) {
+    std::uint32_t& row = patch.summary->rows[static_cast<std::size_t>(c.y & kMask)];
+    const int x = c.x & kMask;
+    row = (row & ~(std::uint32_t{1} << x)) | (static_cast<std::uint32_t>(rule.full(s)) << x);
   };
   for_each_beam_cell(
       scan, robot_pose, map_.geometry(), beams,
@@ -58,10 +64,14 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
         if (SlamCell* s = writable(c)) {
           halve_if_full(*s);
           ++s->visits;
+          update_bit(c, *s);
         }
       },
       [&](CellIndex c, double x, double y) {
-        if (SlamCell* s = writable(c)) record_hit(*s, c, x, y);
+        if (SlamCell* s = writable(c)) {
+          record_hit(*s, c, x, y);
+          update_bit(c, *s);
+        }
       });
   return refused;
 }

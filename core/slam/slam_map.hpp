@@ -5,6 +5,13 @@
 //
 // A cell is 4 bytes: hits and visits saturate by halving both (keeping the ratio); the mean
 // endpoint is kept relative to the cell centre in 1/256 of a cell.
+//
+// Each patch also carries one bit per cell: whether the cell is full, i.e. can match a beam
+// endpoint. The matcher tests fullness for every cell of every beam's window at every pose it
+// tries, and reading 4-byte cells scattered over the map missed the cache (the loads of the
+// visit counts were the hottest instructions of the whole replay). The bits of a 3 x 3 window
+// are three words of a 128-byte table per patch. integrate() keeps them in step with the cells.
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -25,9 +32,46 @@ struct SlamCell {
   double occupancy() const { return visits == 0 ? -1.0 : static_cast<double>(hits) / visits; }
 };
 
+// Whether a cell can match a beam endpoint: GMapping's occupancy > fullness test in float,
+// hits > fullness * visits, tabulated per visit count (exactly that comparison, without
+// converting per cell). A never-visited cell is never full.
+class FullCellRule {
+ public:
+  constexpr explicit FullCellRule(double fullness) : fullness_(fullness) {
+    const float f = static_cast<float>(fullness);
+    min_hits_[0] = 256;
+    for (int v = 1; v < 256; ++v) {
+      int h = 0;
+      while (h < 256 && !(static_cast<float>(h) > f * static_cast<float>(v))) ++h;
+      min_hits_[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(h);
+    }
+  }
+  constexpr bool full(SlamCell c) const { return c.hits >= min_hits_[c.visits]; }
+  constexpr double fullness() const { return fullness_; }
+
+ private:
+  double fullness_;
+  std::array<std::uint16_t, 256> min_hits_{};
+};
+
+// GMapping's fullnessThreshold.
+inline constexpr double kDefaultFullness = 0.1;
+inline constexpr FullCellRule kDefaultFullCellRule{kDefaultFullness};
+
+// Bit x of rows[y]: cell (x, y) of the patch is full.
+struct SlamPatchBits {
+  static_assert(config::kPatchSide == 32, "one 32-bit word per patch row");
+  std::array<std::uint32_t, config::kPatchSide> rows{};
+};
+
+using SlamPatchPool = PatchPool<SlamCell, SlamPatchBits>;
+using SlamPatchMap = PatchMap<SlamCell, SlamPatchBits>;
+
 class SlamMap {
  public:
-  Status init(Arena& arena, PatchPool<SlamCell>& pool, const GridGeometry& g) {
+  // `rule` must outlive the map (Rbpf owns one for all its maps).
+  Status init(Arena& arena, SlamPatchPool& pool, const GridGeometry& g, const FullCellRule& rule = kDefaultFullCellRule) {
+    rule_ = &rule;
     return map_.init(arena, pool, g, "slam_patch_tables");
   }
 
@@ -50,14 +94,17 @@ class SlamMap {
   }
 
   const GridGeometry& geometry() const { return map_.geometry(); }
-  PatchMap<SlamCell>& patches() { return map_; }
-  const PatchMap<SlamCell>& patches() const { return map_; }
+  const FullCellRule& full_rule() const { return *rule_; }
+  // Read-only: every write goes through integrate(), which keeps the full-cell bits.
+  const SlamPatchMap& patches() const { return map_; }
   void share_from(const SlamMap& other) { map_.share_from(other.map_); }
+  void clear() { map_.clear(); }
 
  private:
   void record_hit(SlamCell& s, CellIndex c, double x, double y) const;
 
-  PatchMap<SlamCell> map_;
+  SlamPatchMap map_;
+  const FullCellRule* rule_ = &kDefaultFullCellRule;
 };
 
 }  // namespace core

@@ -9,7 +9,7 @@ namespace firmware {
 // The SLAM map: a square of --map-size metres (default 102.4 m: 64 patches at 5 cm) centred on
 // --map-centre or else the start pose (firmware/run/map_extent.hpp); an invalid size gives an
 // empty geometry, which Rbpf::init refuses. The default trajectory-node pool; the patch pool:
-// the default 15000, 500 per particle for large filters, capped at kMaxSlamPatches and at what
+// the default 14500, 480 per particle for large filters, capped at kMaxSlamPatches and at what
 // the arena holds beside the particles' patch-handle tables (a large map at many particles).
 core::RbpfParams slam_params(const Options& options, const core::Pose2& start, double usable_range);
 

@@ -83,3 +83,33 @@ TEST_CASE("arena accounts per module and refuses after seal or when full", "[are
   CHECK(arena.carve<std::uint8_t>(1, "x").empty());
   CHECK(arena.refusals() == 3);
 }
+
+TEST_CASE("a patch's summary starts empty, is copied when the patch is cloned, and stays private", "[patch]") {
+  struct Tag {
+    int value = 0;
+  };
+  Fixture f;
+  core::PatchPool<std::int16_t, Tag> pool;
+  REQUIRE(pool.init(f.arena, 4, std::int16_t{0}, "test") == core::Status::kOk);
+  CHECK(pool.bytes_per_patch() == sizeof(std::int16_t) * core::config::kPatchCells + 8 + sizeof(Tag));
+  core::PatchMap<std::int16_t, Tag> a, b;
+  REQUIRE(a.init(f.arena, pool, f.geometry, "a") == core::Status::kOk);
+  REQUIRE(b.init(f.arena, pool, f.geometry, "b") == core::Status::kOk);
+  CHECK(a.patch_summary_of({3, 3}) == nullptr);  // never written
+  core::PatchMap<std::int16_t, Tag>::WritablePatch pa = a.mutable_patch({3, 3});
+  REQUIRE(pa.cells != nullptr);
+  CHECK(pa.summary->value == 0);
+  pa.summary->value = 5;
+  b.share_from(a);
+  CHECK(b.patch_summary_of({0, 0})->value == 5);
+  core::PatchMap<std::int16_t, Tag>::WritablePatch pb = b.mutable_patch({0, 0});  // clones
+  CHECK(pool.in_use() == 2);
+  CHECK(pb.summary->value == 5);
+  pb.summary->value = 9;
+  CHECK(a.patch_summary_of({3, 3})->value == 5);
+  a.clear();
+  b.clear();
+  // A recycled patch starts empty again.
+  CHECK(a.mutable_patch({0, 0}).summary->value == 0);
+  CHECK(a.mutable_patch({-1, 0}).cells == nullptr);
+}

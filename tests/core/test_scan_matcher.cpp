@@ -21,7 +21,7 @@ struct MatcherFixture {
   test_support::BoxWorld room = room_world();
   std::vector<std::byte> buffer = std::vector<std::byte>(std::size_t{8} << 20);
   core::Arena arena{buffer};
-  core::PatchPool<core::SlamCell> pool;
+  core::SlamPatchPool pool;
   core::SlamMap map;
   sim::SimLaser laser;
   MatcherFixture() {
@@ -189,7 +189,8 @@ core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserS
   const core::GridGeometry& g = map.geometry();
   const auto full = [&](core::CellIndex c) {
     const core::SlamCell s = map.cell(c);
-    return s.visits != 0 && static_cast<float>(s.hits) > static_cast<float>(p.fullness) * static_cast<float>(s.visits);
+    const float fullness = static_cast<float>(core::kDefaultFullness);
+    return s.visits != 0 && static_cast<float>(s.hits) > fullness * static_cast<float>(s.visits);
   };
   for (std::size_t i = 0; i < scan.beam_count; ++i) {
     const double r = scan.ranges[i];
@@ -280,15 +281,15 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference; the window c
   }
 }
 
-TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal", "[matcher]") {
+TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal and keeps the full-cell bits", "[matcher]") {
   MatcherFixture f;
-  core::SlamMap reference;
-  REQUIRE(reference.init(f.arena, f.pool, f.map.geometry()) == core::Status::kOk);
+  core::SlamPatchMap reference;
+  REQUIRE(reference.init(f.arena, f.pool, f.map.geometry(), "t") == core::Status::kOk);
   // The reflection-model update written out plainly: one table lookup per cell.
   std::size_t reference_refused = 0;
   // One more visit of cell c (halving both counts at saturation); null when refused.
   const auto visit = [&](core::CellIndex c) -> core::SlamCell* {
-    core::SlamCell* s = reference.patches().mutable_cell(c);
+    core::SlamCell* s = reference.mutable_cell(c);
     if (s == nullptr) {
       ++reference_refused;
       return nullptr;
@@ -325,17 +326,28 @@ TEST_CASE("slam map integration writes exactly the cells of the generic beam tra
     integrate_reference(scan, p);
   }
   const core::GridGeometry& g = f.map.geometry();
-  std::size_t differing = 0, saturated = 0, hit_cells = 0;
+  std::size_t differing = 0, saturated = 0, hit_cells = 0, full_cells = 0, wrong_bits = 0, hit_not_full = 0;
   for (int y = 0; y < g.height; ++y) {
     for (int x = 0; x < g.width; ++x) {
-      const core::SlamCell a = f.map.cell({x, y}), b = reference.cell({x, y});
+      const core::SlamCell a = f.map.cell({x, y}), b = reference.get({x, y});
       if (a.hits != b.hits || a.visits != b.visits || a.mean_x != b.mean_x || a.mean_y != b.mean_y) ++differing;
       if (b.visits >= 128) ++saturated;
       if (b.hits > 0) ++hit_cells;
+      // GMapping's test in float, written out: hits > fullness * visits.
+      const bool full = b.visits != 0 && static_cast<float>(b.hits) > static_cast<float>(core::kDefaultFullness) *
+                                                                          static_cast<float>(b.visits);
+      const core::SlamPatchBits* bits = f.map.patches().patch_summary_of({x, y});
+      const bool bit = bits != nullptr && ((bits->rows[static_cast<std::size_t>(y % 32)] >> (x % 32)) & 1u) != 0;
+      full_cells += full;
+      hit_not_full += b.hits > 0 && !full;
+      wrong_bits += bit != full;
     }
   }
   CHECK(reference_refused == 0);
   CHECK(differing == 0);
+  CHECK(wrong_bits == 0);
+  CHECK(full_cells > 500);
+  CHECK(hit_not_full > 0);  // cells that were hit, then passed often enough to count as free
   CHECK(saturated > 0);
   CHECK(hit_cells > 500);
 }

@@ -15,7 +15,9 @@ bool inside(const core::GridGeometry& g, double x, double y) { return g.contains
 
 // Bytes the SLAM carves for its pool and its particles' two patch-handle tables.
 std::size_t pool_and_tables(const core::RbpfParams& p) {
-  const std::size_t per_patch = sizeof(core::SlamCell) * core::config::kPatchCells + 2 * sizeof(std::uint32_t) + 1;
+  // Cells, full-cell bits, reference count, free-list entry, Rbpf's clone-count byte.
+  const std::size_t per_patch =
+      sizeof(core::SlamCell) * core::config::kPatchCells + sizeof(core::SlamPatchBits) + 2 * sizeof(std::uint32_t) + 1;
   const std::size_t map_patches = static_cast<std::size_t>(p.map_geometry.width / core::config::kPatchSide) *
                                   static_cast<std::size_t>(p.map_geometry.height / core::config::kPatchSide);
   return p.patch_pool_size * per_patch + 2 * p.particles * map_patches * sizeof(core::PatchHandle);
@@ -69,8 +71,8 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
     CHECK(inside(p.map_geometry, start.x + dx, start.y + dy));
   }
   CHECK_FALSE(inside(p.map_geometry, start.x + 151.0, start.y));
-  // 500 per particle plus a quarter of the patches beyond the default extent's 4096.
-  CHECK(p.patch_pool_size == 15000 + (188 * 188 - 4096) / 4);
+  // 480 per particle plus a quarter of the patches beyond the default extent's 4096.
+  CHECK(p.patch_pool_size == 480 * 30 + (188 * 188 - 4096) / 4);
 
   o.map_centre = std::make_pair(-96.0, 38.0);
   const core::RbpfParams q = firmware::slam_params(o, start, 30.0);
