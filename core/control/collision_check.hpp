@@ -9,7 +9,9 @@
 // wall can still turn away from it.
 #include <cmath>
 #include <cstddef>
+#include <span>
 
+#include "core/control/waypoint_follower.hpp"
 #include "core/math/pose2.hpp"
 #include "hal/drive.hpp"
 #include "hal/laser.hpp"
@@ -29,50 +31,95 @@ struct CollisionResult {
   double free_distance = 0.0;  // m along the arc before the first blocking pose
 };
 
+// The arc a command sweeps and the test of one obstacle point against it, shared by the scan
+// check and the check of remembered points below.
+class ArcSweep {
+ public:
+  ArcSweep(const hal::DriveCommand& command, const CollisionParams& p) : p_(p) {
+    const double v = command.v;
+    moving_ = std::abs(v) > 1e-3;  // turning on the spot sweeps no new area (round robot)
+    if (!moving_) return;
+    const double stopping = v * v / (2.0 * p.max_decel);
+    length_ = std::fmax(std::abs(v) * p.horizon, stopping) + p.step;
+    steps_ = static_cast<int>(std::ceil(length_ / p.step));
+    clearance_ = p.robot_radius + p.margin;
+    reach_ = length_ + clearance_;
+    curvature_ = command.w / v;  // the arc is fixed by the ratio of w to v
+    direction_ = v > 0 ? 1.0 : -1.0;
+  }
+  bool moving() const { return moving_; }
+  double length() const { return length_; }
+
+  // An obstacle point at (px, py) in the robot frame: the distance travelled before it blocks,
+  // or a negative value when it does not.
+  double blocking_distance(double px, double py) const {
+    const double d0 = std::hypot(px, py);
+    if (d0 > reach_) return -1.0;
+    // Poses along the arc in the robot frame, from s = step on.
+    for (int k = 1; k <= steps_; ++k) {
+      const double s = direction_ * k * p_.step;
+      double x, y;
+      if (std::abs(curvature_) < 1e-6) {
+        x = s;
+        y = 0.0;
+      } else {
+        const double th = s * curvature_;
+        x = std::sin(th) / curvature_;
+        y = (1.0 - std::cos(th)) / curvature_;
+      }
+      const double d = std::hypot(px - x, py - y);
+      if (d < clearance_ && d < d0) return (k - 1) * p_.step;
+    }
+    return -1.0;
+  }
+
+ private:
+  CollisionParams p_;
+  bool moving_ = false;
+  double length_ = 0.0;
+  int steps_ = 0;
+  double clearance_ = 0.0;
+  double reach_ = 0.0;
+  double curvature_ = 0.0;
+  double direction_ = 1.0;
+};
+
 // `laser_mount`: the laser's pose in the robot frame. Beams flagged invalid or non-finite and
 // max-range readings (nothing seen) carry no obstacle.
 inline CollisionResult check_collision(const hal::LaserScan& scan, const Pose2& laser_mount,
                                        const hal::DriveCommand& command, const CollisionParams& p) {
   CollisionResult result;
-  const double v = command.v;
-  if (!(std::abs(v) > 1e-3)) return result;  // turning on the spot sweeps no new area (round robot)
-  const double stopping = v * v / (2.0 * p.max_decel);
-  const double length = std::fmax(std::abs(v) * p.horizon, stopping) + p.step;
-  const int steps = static_cast<int>(std::ceil(length / p.step));
-  const double clearance = p.robot_radius + p.margin;
-  const double reach = length + clearance;
-  const double curvature = command.w / v;  // the arc is fixed by the ratio of w to v
-  const double direction = v > 0 ? 1.0 : -1.0;
-  result.free_distance = length;
+  const ArcSweep sweep(command, p);
+  if (!sweep.moving()) return result;
+  result.free_distance = sweep.length();
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   for (std::size_t i = 0; i < n; ++i) {
     const double r = scan.ranges[i];
     if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
     const double a = laser_mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    const double px = laser_mount.x + r * std::cos(a);
-    const double py = laser_mount.y + r * std::sin(a);
-    const double d0 = std::hypot(px, py);
-    if (d0 > reach) continue;
-    // Poses along the arc in the robot frame, from s = step on.
-    for (int k = 1; k <= steps; ++k) {
-      const double s = direction * k * p.step;
-      double x, y;
-      if (std::abs(curvature) < 1e-6) {
-        x = s;
-        y = 0.0;
-      } else {
-        const double th = s * curvature;
-        x = std::sin(th) / curvature;
-        y = (1.0 - std::cos(th)) / curvature;
-      }
-      const double d = std::hypot(px - x, py - y);
-      if (d < clearance && d < d0) {
-        const double travelled = (k - 1) * p.step;
-        if (!result.blocked || travelled < result.free_distance) result.free_distance = travelled;
-        result.blocked = true;
-        break;
-      }
-    }
+    const double travelled = sweep.blocking_distance(laser_mount.x + r * std::cos(a), laser_mount.y + r * std::sin(a));
+    if (travelled < 0.0) continue;
+    if (!result.blocked || travelled < result.free_distance) result.free_distance = travelled;
+    result.blocked = true;
+  }
+  return result;
+}
+
+// The same check against obstacle points in the map frame, seen earlier (the laser covers only
+// the front, so a robot that turned away from an obstacle no longer sees it), at `pose`.
+inline CollisionResult check_collision(std::span<const Waypoint> points, const Pose2& pose,
+                                       const hal::DriveCommand& command, const CollisionParams& p) {
+  CollisionResult result;
+  const ArcSweep sweep(command, p);
+  if (!sweep.moving()) return result;
+  result.free_distance = sweep.length();
+  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+  for (const Waypoint& q : points) {
+    const double dx = q.x - pose.x, dy = q.y - pose.y;
+    const double travelled = sweep.blocking_distance(c * dx + s * dy, -s * dx + c * dy);
+    if (travelled < 0.0) continue;
+    if (!result.blocked || travelled < result.free_distance) result.free_distance = travelled;
+    result.blocked = true;
   }
   return result;
 }
