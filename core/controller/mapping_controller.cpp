@@ -20,6 +20,7 @@ Status MappingController::init(Arena& arena, const ControllerConfig& config, con
   follower_.set_params(config.follower);
   follower_.set_route(route);
   pursuit_.set_params(config.pursuit);
+  escape_.set_params(config.escape, config.collision);
   if (config.planner == Planner::kExplore) {
     const Status s = explorer_.init(arena, config.map_geometry, config.explore, devices.meter);
     if (s != Status::kOk) return s;
@@ -166,24 +167,49 @@ bool MappingController::plan(hal::TimeUs now) {
     return true;
   }
   pursuit_.advance(pose_);
+  if (replan_) {
+    explorer_.replan();
+    replan_ = false;
+  }
   const bool worked = explorer_.step(now, pose_, pursuit_.done(), blocked_);
   blocked_ = false;
   if (explorer_.take_new_path()) pursuit_.set_path(explorer_.path(), pose_);
+  // The decision asked for after an escape is made (or exploration ended): drive again.
+  if (explorer_.state() != ExploreState::kDeciding) hold_for_plan_ = false;
   return worked;
 }
 
 hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt) {
-  // Finished, or deciding with no path left to follow: come to rest.
-  if (explorer_.done() || pursuit_.done()) return limiter_.limit({now, 0.0, 0.0}, dt);
+  escape_.note_pose(pose_);
+  if (explorer_.done()) {
+    escape_.cancel();
+    return limiter_.limit({now, 0.0, 0.0}, dt);
+  }
+  if (escape_.active()) {
+    const EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);
+    if (e.status == EscapeStatus::kRunning && !e.halt) return limiter_.limit(e.command, dt);
+    limiter_.reset();
+    if (e.status == EscapeStatus::kRunning) ++stats_.collision_stops;  // its drive was blocked
+    // Out of the clearance: a new plan from here, the robot standing meanwhile (the old path
+    // leaves from the pose it escaped). A failed escape leaves the behaviour below: re-plan.
+    if (e.status == EscapeStatus::kSucceeded) replan_ = hold_for_plan_ = true;
+    if (e.status == EscapeStatus::kFailed) blocked_ = true;
+    return {now, 0.0, 0.0};
+  }
+  // Deciding with no path left to follow, or waiting for the decision after an escape: rest.
+  if (pursuit_.done() || hold_for_plan_) return limiter_.limit({now, 0.0, 0.0}, dt);
   const hal::DriveCommand wanted = limiter_.limit(pursuit_.command(pose_, now), dt);
   if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return wanted;
   ++stats_.collision_stops;
   limiter_.reset();
   // The arc towards the path is blocked. Facing the path first often clears it (an obstacle
-  // beside the robot lies off the straight line); only a robot that already faces its path and
-  // is still blocked stops and asks for a new plan.
+  // beside the robot lies off the straight line); a robot that already faces its path and is
+  // still blocked has an obstacle ahead or inside its clearance. Inside the clearance every new
+  // path would leave from here again, so it first gets out (core/control/escape.hpp); otherwise,
+  // or when the escapes near here are used up, it stops and asks for a new plan.
   constexpr double kFacingPath = 0.1;  // rad
   if (std::abs(pursuit_.heading_error(pose_)) > kFacingPath) return pursuit_.turn_command(pose_, now);
+  if (escape_.start(now, pose_, scan_, config_.beams.laser_mount)) return {now, 0.0, 0.0};
   blocked_ = true;
   return {now, 0.0, 0.0};
 }

@@ -11,6 +11,7 @@
 #include <span>
 
 #include "core/control/collision_check.hpp"
+#include "core/control/escape.hpp"
 #include "core/control/pure_pursuit.hpp"
 #include "core/control/safety_gate.hpp"
 #include "core/control/velocity_limiter.hpp"
@@ -56,6 +57,7 @@ struct ControllerConfig {
   ExploreParams explore{};      // kExplore: coverage map and decisions over map_geometry
   PursuitParams pursuit{};      // kExplore: path following
   CollisionParams collision{};  // kExplore: the scan-based check before every command
+  EscapeParams escape{};        // kExplore: getting out of an obstacle's clearance before re-planning
   hal::TimeUs odometry_timeout = 200'000;
   hal::TimeUs laser_timeout = 500'000;
   // A kError from the odometry read raises kStopOdometryFault until a read returns kOk (a
@@ -112,6 +114,7 @@ class MappingController {
   Planner planner() const { return config_.planner; }
   const Explorer& explorer() const { return explorer_; }
   const PurePursuit& pursuit() const { return pursuit_; }
+  const Escape& escape() const { return escape_; }
   const OccupancyGrid& occupancy() const { return occupancy_; }
   const ReflectionMap& reflection() const { return reflection_; }
   const Rbpf& slam() const { return rbpf_; }
@@ -144,6 +147,9 @@ class MappingController {
   Explorer explorer_;
   PurePursuit pursuit_;
   bool blocked_ = false;  // the collision check stopped the robot since the last plan step
+  Escape escape_;
+  bool replan_ = false;         // an escape ended: the explorer decides again from here
+  bool hold_for_plan_ = false;  // and the robot stands until that decision is made
   VelocityLimiter limiter_;
   SafetyGate gate_;
   std::span<StampedPose> trajectory_{};

@@ -127,6 +127,12 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
   return true;
 }
 
+void Explorer::replan() {
+  if (state_ != ExploreState::kDriving && state_ != ExploreState::kDeciding) return;
+  ++stats_.escape_replans;
+  start_decision();
+}
+
 void Explorer::start_decision() {
   state_ = ExploreState::kDeciding;
   phase_ = Phase::kSnapshot;

@@ -106,6 +106,7 @@ struct ExploreStats {
   std::uint64_t decisions = 0;
   std::uint64_t arrivals = 0;
   std::uint64_t blocked_replans = 0;     // the collision check stopped the robot
+  std::uint64_t escape_replans = 0;      // the robot got out of an obstacle's clearance (replan())
   std::uint64_t no_progress_replans = 0;
   std::uint64_t explored_replans = 0;    // the target became explored on the way
   std::uint64_t no_path_replans = 0;     // a chosen target had no extractable path
@@ -139,6 +140,11 @@ class Explorer {
   // Plan rate. `path_done`: the follower reached the end of the current path. `blocked`: the
   // collision check stopped the robot this cycle. Returns true when it did work.
   bool step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blocked);
+
+  // The controller moved the robot out of a pose too close to an obstacle (core/control/
+  // escape.hpp): decide again from where it stands, a decision under way included (it started
+  // from the old pose). Not a blocked attempt: the block was the pose's fault, not the target's.
+  void replan();
 
   // A new path is ready (once per decision); the follower takes it with path().
   bool take_new_path() {

@@ -50,8 +50,8 @@ void write_slam(JsonWriter& j, const core::Rbpf& slam) {
 }
 
 // The decision times' median and maximum (us); sorts a copy (after the loop).
-void write_explore(JsonWriter& j, const core::Explorer& e, const std::optional<SimFacts>& sim, double distance_m,
-                   std::uint64_t scans) {
+void write_explore(JsonWriter& j, const core::Explorer& e, const core::EscapeStats& escape,
+                   const std::optional<SimFacts>& sim, double distance_m, std::uint64_t scans) {
   const core::ExploreStats& s = e.stats();
   std::vector<hal::TimeUs> times(e.decision_times().begin(), e.decision_times().end());
   std::sort(times.begin(), times.end());
@@ -75,6 +75,11 @@ void write_explore(JsonWriter& j, const core::Explorer& e, const std::optional<S
       .value("frontier_looks", s.looks)
       .value("arrivals", s.arrivals)
       .value("blocked_replans", s.blocked_replans)
+      .value("escapes", escape.attempts)
+      .value("escapes_succeeded", escape.succeeded)
+      .value("escapes_failed", escape.failed)
+      .value("escapes_refused", escape.refused)
+      .value("escape_replans", s.escape_replans)
       .value("no_progress_replans", s.no_progress_replans)
       .value("explored_replans", s.explored_replans)
       .value("no_path_replans", s.no_path_replans)
@@ -340,7 +345,7 @@ bool write_summary(const std::string& path, const RunFacts& f, core::TaskTable& 
 
   if (c.estimator() == core::Estimator::kRbpfSlam) write_slam(j, c.slam());
   if (c.planner() == core::Planner::kExplore) {
-    write_explore(j, c.explorer(), f.sim, f.sim ? f.sim->distance_m : 0.0, s.scans_integrated);
+    write_explore(j, c.explorer(), c.escape().stats(), f.sim, f.sim ? f.sim->distance_m : 0.0, s.scans_integrated);
   }
   if (f.sim) write_sim(j, *f.sim);
   if (f.replay) write_replay(j, *f.replay);
