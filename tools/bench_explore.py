@@ -11,6 +11,7 @@ in path length, IG_CL against IG in integrated scans), computed per seed and giv
   tools/bench_explore.py --build build [--worlds office,corridor,hall] [--strategies cl,ig,ig_win,ig_cl,count]
                          [--seeds 1,2,3] [--pose truth|slam] [--particles 30] [--jobs 2] [--extra '--alpha 0.2']
   tools/bench_explore.py --build build --decision-world       # decision time on a 40 m x 40 m world
+  tools/bench_explore.py --build build --runs-json runs.json  # also every run's figures, as JSON
 
 "explored %" is measured on the run's map (with SLAM the best particle's), "coverage map explored %"
 on the explorer's coverage map (see docs/benchmarks/explore.md).
@@ -50,6 +51,11 @@ def run_one(build, world, strategy, seed, pose, particles, extra):
         "pose_err": s["ground_truth"]["final_position_error_m"], "allocs": s["allocations_after_init"],
         "wall_s": s["wall_seconds"],
         "control_overruns": next(t["overruns"] for t in s["tasks"] if t["name"] == "control"),
+        "blocked_replans": e["blocked_replans"], "blacklisted": e["blacklisted"],
+        "collision_check_stops": s["faults"]["collision_check_stops"],
+        # Absent from summaries before the escape recovery (core/control/escape.hpp).
+        "escapes": e.get("escapes", 0), "escapes_succeeded": e.get("escapes_succeeded", 0),
+        "escapes_failed": e.get("escapes_failed", 0), "escapes_refused": e.get("escapes_refused", 0),
     }
 
 
@@ -67,6 +73,8 @@ def main():
     ap.add_argument("--particles", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--extra", default="", help="more onboard flags for every run, e.g. '--alpha 0.2'")
+    ap.add_argument("--runs-json", default="",
+                    help="also write every run's figures (one object per world, strategy and seed) to this file")
     ap.add_argument("--decision-world", action="store_true",
                     help="write a 40 m x 40 m world of rooms and time IG_CL's decisions on it")
     a = ap.parse_args()
@@ -84,6 +92,9 @@ def main():
                    for (w, st, sd) in jobs]
         for f in futures:
             rows.append(f.result())
+            if a.runs_json:  # rewritten after every run, so a long benchmark shows its progress
+                with open(a.runs_json, "w") as out:
+                    json.dump(rows, out, indent=1)
 
     print(f"pose: {a.pose}" + (f", {a.particles} particles" if a.pose == "slam" else "") +
           (f"; extra flags: {a.extra}" if a.extra else "") +
