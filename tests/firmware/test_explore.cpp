@@ -66,6 +66,23 @@ TEST_CASE("exploration ends on its own when the only frontier left is unreachabl
   }
 }
 
+TEST_CASE("office, scan counting, seed 9: the robot gets out of a door jamb's clearance and maps the office", "[e2e][explore][escape]") {
+  // Without the escape (c26d951) this run ended no_reachable_target at 83.95 %: from t = 256 s
+  // every collision stop was at one pose, 0.26 m from the right jamb of the bottom right room's
+  // door, and the paths of all 24 targets left from there (docs/benchmarks/explore.md).
+  const std::string out = test_support::temp_dir("explore-escape");
+  const auto r = run_onboard("--world office --mode explore --explore-pose truth --strategy count --seed 9 --no-progress --out " + out);
+  REQUIRE(r.status == 0);
+  const std::string s = read_file(out + "/summary.json");
+  INFO(s);
+  CHECK(s.find("\"end_reason\": \"exploration_done\"") != std::string::npos);
+  CHECK(s.find("\"termination\": \"explored\"") != std::string::npos);
+  CHECK(json_number(s, "mapped_percent") >= 98.0);
+  CHECK(json_number(s, "escapes_succeeded") >= 1);
+  CHECK(json_number(s, "collisions") == 0);
+  CHECK(json_number(s, "allocations_after_init") == 0);
+}
+
 TEST_CASE("exploration is deterministic: same world and seed, same trajectory", "[e2e][explore][determinism]") {
   const std::string dir = test_support::temp_dir("explore-det");
   const std::string world = slit_world(dir);
