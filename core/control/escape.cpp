@@ -44,27 +44,41 @@ void Escape::remember(const hal::LaserScan& scan, const Pose2& pose, const Pose2
   last_scan_ = scan.stamp;
   const double keep = params_.clear_distance + params_.max_distance;
   const Pose2 sensor = compose(pose, laser_mount);
+  // Squared distances from the robot of the points held, and the farthest of them, so that a
+  // full store costs one pass of comparisons per replaced point and no square roots (at most
+  // beams x kMaxPoints comparisons per scan). Which point is replaced is the same as finding the
+  // farthest by distance each time: the first of the farthest.
+  double d2[kMaxPoints];
+  std::size_t far = 0;
+  for (std::size_t k = 0; k < points_.size(); ++k) {
+    const double dx = points_[k].x - pose.x, dy = points_[k].y - pose.y;
+    d2[k] = dx * dx + dy * dy;
+    if (d2[k] > d2[far]) far = k;
+  }
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   for (std::size_t i = 0; i < n; ++i) {
     const double r = scan.ranges[i];
     if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
     const double a = sensor.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
     const Waypoint p{sensor.x + r * std::cos(a), sensor.y + r * std::sin(a)};
-    const double d = std::hypot(p.x - pose.x, p.y - pose.y);
-    if (d > keep) continue;
-    if (points_.push_back(p)) continue;
-    // Full: the point replaces the farthest one, if it is nearer.
-    std::size_t far = 0;
-    double far_d = -1.0;
-    for (std::size_t k = 0; k < points_.size(); ++k) {
-      const double dk = std::hypot(points_[k].x - pose.x, points_[k].y - pose.y);
-      if (dk > far_d) {
-        far_d = dk;
-        far = k;
-      }
+    const double dx = p.x - pose.x, dy = p.y - pose.y;
+    const double d = dx * dx + dy * dy;
+    if (d > keep * keep) continue;
+    const std::size_t at = points_.size();
+    if (points_.push_back(p)) {
+      d2[at] = d;
+      if (d > d2[far]) far = at;
+      continue;
     }
+    // Full: the point replaces the farthest one, if it is nearer.
     ++stats_.points_dropped;
-    if (d < far_d) points_[far] = p;
+    if (d >= d2[far]) continue;
+    points_[far] = p;
+    d2[far] = d;
+    far = 0;
+    for (std::size_t k = 1; k < points_.size(); ++k) {
+      if (d2[k] > d2[far]) far = k;
+    }
   }
 }
 
