@@ -167,6 +167,9 @@ bool MappingController::plan(hal::TimeUs now) {
     return true;
   }
   pursuit_.advance(pose_);
+  // An escape moves the robot off its path for up to EscapeParams::timeout, longer than the
+  // explorer's no-progress timeout: that must not cost the target.
+  if (escape_.active()) explorer_.hold_progress(now);
   if (replan_) {
     explorer_.replan();
     replan_ = false;

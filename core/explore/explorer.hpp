@@ -146,6 +146,10 @@ class Explorer {
   // from the old pose). Not a blocked attempt: the block was the pose's fault, not the target's.
   void replan();
 
+  // The controller is moving the robot for another reason (an escape): the time it takes does
+  // not count against the target's no-progress timeout.
+  void hold_progress(hal::TimeUs now) { last_progress_ = now; }
+
   // A new path is ready (once per decision); the follower takes it with path().
   bool take_new_path() {
     const bool n = new_path_;

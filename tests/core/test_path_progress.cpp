@@ -35,13 +35,14 @@ TEST_CASE("a later leg of the path that passes close by does not count as progre
   CHECK(p.remaining(0.0, 0.4) == Approx(1.0));
 }
 
-TEST_CASE("a robot following a detour keeps its target; one standing still gives it up", "[explore][explorer]") {
+TEST_CASE("a robot following a detour keeps its target; one standing still gives it up, unless held", "[explore][explorer]") {
   // An explored room 0.5 .. 7.5 m x 0.5 .. 5.5 m, split by a wall at x = 3.8 .. 4.2 from the bottom
   // to y = 4 m; the bottom wall of the right half was never seen (a frontier along y = 0.5). The robot
   // at (2, 1) must drive up around the wall's end and down again: along its path the straight-line
   // distance to the target grows for the first metres.
-  for (const bool moving : {true, false}) {
-    INFO("moving " << moving);
+  // held: standing while the controller says it moves the robot for another reason (an escape).
+  for (const auto& [moving, held] : {std::pair{true, false}, std::pair{false, false}, std::pair{false, true}}) {
+    INFO("moving " << moving << " held " << held);
     core::ExploreParams p;
     p.selection.strategy = core::Strategy::kClosest;
     test_support::ExplorerGrid grid(p, {0.0, 0.0, 0.05, 160, 120});  // 8 m x 6 m
@@ -80,14 +81,16 @@ TEST_CASE("a robot following a detour keeps its target; one standing still gives
         }
       }
       farthest = std::max(farthest, std::hypot(target.x - pose.x, target.y - pose.y));
-      (void)e->step(t += 10'000, pose, false, false);
+      t += 10'000;
+      if (held) e->hold_progress(t);
+      (void)e->step(t, pose, false, false);
     }
     if (moving) {
       // The detour took the robot farther from the target than where it started.
       CHECK(farthest > std::hypot(target.x - start.x, target.y - start.y) + 0.3);
       CHECK(e->stats().no_progress_replans == 0);
     } else {
-      CHECK(e->stats().no_progress_replans == 1);
+      CHECK(e->stats().no_progress_replans == (held ? 0u : 1u));
     }
   }
 }
