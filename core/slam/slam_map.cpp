@@ -38,8 +38,9 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
   constexpr int kMask = config::kPatchSide - 1;
   int patch_x = -1, patch_y = -1;
   SlamPatchMap::WritablePatch patch{};  // the writable patch of (patch_x, patch_y)
-  // The cell c in the writable patch, or nullptr when refused.
-  const auto writable = [&](CellIndex c) -> SlamCell* {
+  // The cell c in the writable patch, or nullptr when refused. (Forced inline: GCC kept it a call
+  // per cell, 5 % of a replay.)
+  const auto writable = [&](CellIndex c) __attribute__((always_inline)) -> SlamCell* {
     if ((c.x >> config::kPatchSideLog2) != patch_x || (c.y >> config::kPatchSideLog2) != patch_y) {
       patch = map_.mutable_patch(c);
       if (patch.cells == nullptr) {
