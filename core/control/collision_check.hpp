@@ -29,7 +29,27 @@ struct CollisionParams {
 struct CollisionResult {
   bool blocked = false;
   double free_distance = 0.0;  // m along the arc before the first blocking pose
+
+  // An obstacle point blocks after `travelled` m (negative: it does not block).
+  void add(double travelled) {
+    if (travelled < 0.0) return;
+    if (!blocked || travelled < free_distance) free_distance = travelled;
+    blocked = true;
+  }
 };
+
+// Beam i's endpoint as an obstacle point, in the frame `sensor` is given in (the laser mount: the
+// robot frame; the mount composed with the robot's pose: the map frame). False for a beam that
+// carries no obstacle: flagged invalid, non-finite, closer than range_min, or a max-range reading
+// (nothing seen).
+inline bool obstacle_point(const hal::LaserScan& scan, std::size_t i, const Pose2& sensor, double& x, double& y) {
+  const double r = scan.ranges[i];
+  if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) return false;
+  const double a = sensor.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+  x = sensor.x + r * std::cos(a);
+  y = sensor.y + r * std::sin(a);
+  return true;
+}
 
 // The arc a command sweeps and the test of one obstacle point against it, shared by the scan
 // check and the check of remembered points below.
@@ -84,8 +104,7 @@ class ArcSweep {
   double direction_ = 1.0;
 };
 
-// `laser_mount`: the laser's pose in the robot frame. Beams flagged invalid or non-finite and
-// max-range readings (nothing seen) carry no obstacle.
+// `laser_mount`: the laser's pose in the robot frame; obstacles as obstacle_point() gives them.
 inline CollisionResult check_collision(const hal::LaserScan& scan, const Pose2& laser_mount,
                                        const hal::DriveCommand& command, const CollisionParams& p) {
   CollisionResult result;
@@ -94,13 +113,8 @@ inline CollisionResult check_collision(const hal::LaserScan& scan, const Pose2& 
   result.free_distance = sweep.length();
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const double r = scan.ranges[i];
-    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
-    const double a = laser_mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    const double travelled = sweep.blocking_distance(laser_mount.x + r * std::cos(a), laser_mount.y + r * std::sin(a));
-    if (travelled < 0.0) continue;
-    if (!result.blocked || travelled < result.free_distance) result.free_distance = travelled;
-    result.blocked = true;
+    double px = 0.0, py = 0.0;
+    if (obstacle_point(scan, i, laser_mount, px, py)) result.add(sweep.blocking_distance(px, py));
   }
   return result;
 }
@@ -116,10 +130,7 @@ inline CollisionResult check_collision(std::span<const Waypoint> points, const P
   const double c = std::cos(pose.theta), s = std::sin(pose.theta);
   for (const Waypoint& q : points) {
     const double dx = q.x - pose.x, dy = q.y - pose.y;
-    const double travelled = sweep.blocking_distance(c * dx + s * dy, -s * dx + c * dy);
-    if (travelled < 0.0) continue;
-    if (!result.blocked || travelled < result.free_distance) result.free_distance = travelled;
-    result.blocked = true;
+    result.add(sweep.blocking_distance(c * dx + s * dy, -s * dx + c * dy));
   }
   return result;
 }

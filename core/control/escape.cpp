@@ -15,10 +15,8 @@ bool Escape::start(hal::TimeUs now, const Pose2& pose, const hal::LaserScan& sca
   double nearest = 1e9;
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const double r = scan.ranges[i];
-    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
-    const double a = laser_mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    nearest = std::fmin(nearest, std::hypot(laser_mount.x + r * std::cos(a), laser_mount.y + r * std::sin(a)));
+    double px = 0.0, py = 0.0;
+    if (obstacle_point(scan, i, laser_mount, px, py)) nearest = std::fmin(nearest, std::hypot(px, py));
   }
   if (!(nearest < params_.trigger_distance)) return false;
   if (attempts_ >= params_.max_attempts) {
@@ -57,10 +55,8 @@ void Escape::remember(const hal::LaserScan& scan, const Pose2& pose, const Pose2
   }
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   for (std::size_t i = 0; i < n; ++i) {
-    const double r = scan.ranges[i];
-    if (!scan.valid[i] || !std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
-    const double a = sensor.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    const Waypoint p{sensor.x + r * std::cos(a), sensor.y + r * std::sin(a)};
+    Waypoint p{};
+    if (!obstacle_point(scan, i, sensor, p.x, p.y)) continue;
     const double dx = p.x - pose.x, dy = p.y - pose.y;
     const double d = dx * dx + dy * dy;
     if (d > keep * keep) continue;

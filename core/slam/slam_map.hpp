@@ -37,7 +37,7 @@ struct SlamCell {
 // converting per cell). A never-visited cell is never full.
 class FullCellRule {
  public:
-  constexpr explicit FullCellRule(double fullness) : fullness_(fullness) {
+  constexpr explicit FullCellRule(double fullness) {
     const float f = static_cast<float>(fullness);
     min_hits_[0] = 256;
     for (int v = 1; v < 256; ++v) {
@@ -47,10 +47,8 @@ class FullCellRule {
     }
   }
   constexpr bool full(SlamCell c) const { return c.hits >= min_hits_[c.visits]; }
-  constexpr double fullness() const { return fullness_; }
 
  private:
-  double fullness_;
   std::array<std::uint16_t, 256> min_hits_{};
 };
 
@@ -94,7 +92,6 @@ class SlamMap {
   }
 
   const GridGeometry& geometry() const { return map_.geometry(); }
-  const FullCellRule& full_rule() const { return *rule_; }
   // Read-only: every write goes through integrate(), which keeps the full-cell bits.
   const SlamPatchMap& patches() const { return map_; }
   void share_from(const SlamMap& other) { map_.share_from(other.map_); }
