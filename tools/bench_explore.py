@@ -43,6 +43,8 @@ def run_one(build, world, strategy, seed, pose, particles, extra):
         "world": world, "strategy": strategy, "seed": seed,
         "end": s["end_reason"], "termination": e["termination"],
         "path": e["path_length_m"], "scans": s["scans"]["received"],
+        # --measure viewpoints: the measurements the strategy paid for (absent before it existed).
+        "measurements": e.get("measurements", 0), "coverage_scans": e.get("coverage_scans", 0),
         "explored": e["mapped_percent"], "explored_cov": e["mapped_percent_coverage_map"],
         "high_entropy": e["cells_above_entropy_threshold"], "settled": e["settled_frontier_cells"],
         "sim_s": s["simulated_seconds"], "dec_med": e["decision_median_ms"], "dec_max": e["decision_max_ms"],
@@ -99,7 +101,10 @@ def main():
     print(f"pose: {a.pose}" + (f", {a.particles} particles" if a.pose == "slam" else "") +
           (f"; extra flags: {a.extra}" if a.extra else "") +
           f"; seeds {a.seeds}; medians over seeds, worst seed in brackets\n")
-    print("| world | strategy | ended on its own | termination | path m | integrated scans | explored % (worst) |"
+    viewpoints = any(r["measurements"] > 0 for r in rows)
+    counted = "measurements" if viewpoints else "scans"
+    print("| world | strategy | ended on its own | termination | path m | "
+          + ("measurements" if viewpoints else "integrated scans") + " | explored % (worst) |"
           " coverage map explored % (worst) | cells above entropy threshold | settled frontier cells |"
           " simulated s | decision median ms | decision max ms | collisions |"
           " wall recall | false occupied | final pose error m | allocations |")
@@ -109,7 +114,7 @@ def main():
             rs = [r for r in rows if r["world"] == w and r["strategy"] == st]
             ended = sum(1 for r in rs if r["end"] == "exploration_done")
             terms = ",".join(sorted({r["termination"] for r in rs}))
-            print(f"| {w} | {st} | {ended}/{len(rs)} | {terms} | {med(rs, 'path'):.1f} | {med(rs, 'scans'):.0f} |"
+            print(f"| {w} | {st} | {ended}/{len(rs)} | {terms} | {med(rs, 'path'):.1f} | {med(rs, counted):.0f} |"
                   f" {med(rs, 'explored'):.2f} ({min(r['explored'] for r in rs):.2f}) |"
                   f" {med(rs, 'explored_cov'):.2f} ({min(r['explored_cov'] for r in rs):.2f}) | {med(rs, 'high_entropy'):.0f} |"
                   f" {med(rs, 'settled'):.0f} |"
@@ -127,10 +132,10 @@ def main():
         return statistics.median(out) if out else float("nan")
 
     if {"cl", "ig", "ig_cl"} <= set(strategies):
-        print("\n| world | IG_CL path / CL path (goal <= 1.1) | IG_CL scans / IG scans (goal <= 1.1) |")
+        print(f"\n| world | IG_CL path / CL path (goal <= 1.1) | IG_CL {counted} / IG {counted} (goal <= 1.1) |")
         print("|---|---|---|")
         for w in worlds:
-            print(f"| {w} | {ratio(w, 'ig_cl', 'cl', 'path'):.2f} | {ratio(w, 'ig_cl', 'ig', 'scans'):.2f} |")
+            print(f"| {w} | {ratio(w, 'ig_cl', 'cl', 'path'):.2f} | {ratio(w, 'ig_cl', 'ig', counted):.2f} |")
     if {"count", "ig_cl"} <= set(strategies):
         print("\n| world | cells above the entropy threshold: count (n = 1) | IG_CL |")
         print("|---|---|---|")

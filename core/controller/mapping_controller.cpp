@@ -21,6 +21,7 @@ Status MappingController::init(Arena& arena, const ControllerConfig& config, con
   follower_.set_route(route);
   pursuit_.set_params(config.pursuit);
   escape_.set_params(config.escape, config.collision);
+  look_.set_params(config.look);
   if (config.planner == Planner::kExplore) {
     const Status s = explorer_.init(arena, config.map_geometry, config.explore, devices.meter);
     if (s != Status::kOk) return s;
@@ -120,6 +121,10 @@ bool MappingController::estimate(hal::TimeUs) {
   return config_.estimator == Estimator::kRbpfSlam ? integrate_slam() : integrate_known_pose();
 }
 
+bool MappingController::measurement_scan() {
+  return !measures_at_viewpoints() || look_.take_scan(scan_.stamp);
+}
+
 bool MappingController::integrate_known_pose() {
   const std::size_t refused = occupancy_.integrate(scan_, pose_, config_.beams) +
                               reflection_.integrate(scan_, pose_, config_.beams);
@@ -127,7 +132,7 @@ bool MappingController::integrate_known_pose() {
   stats_.beams_skipped += occupancy_.last_counts().beams_skipped;
   ++stats_.scans_integrated;
   log_pose(scan_.stamp, pose_);
-  if (config_.planner == Planner::kExplore) explorer_.integrate(scan_, pose_, config_.beams);
+  if (config_.planner == Planner::kExplore && measurement_scan()) explorer_.integrate(scan_, pose_, config_.beams);
   return true;
 }
 
@@ -137,7 +142,7 @@ bool MappingController::integrate_slam() {
     case UpdateResult::kSkipped:
       // Gated out of the filter; the coverage map still takes the scan at the current estimate,
       // so frontiers move with every scan, not only every metre.
-      if (config_.planner != Planner::kExplore) return false;
+      if (config_.planner != Planner::kExplore || !measurement_scan()) return false;
       explorer_.integrate(scan_, rbpf_.current_pose({odom_.x, odom_.y, odom_.theta}), config_.beams);
       return true;
     case UpdateResult::kRefused: ++stats_.slam_updates_refused; return true;
@@ -148,7 +153,7 @@ bool MappingController::integrate_slam() {
   ++stats_.scans_integrated;
   pose_ = rbpf_.current_pose({odom_.x, odom_.y, odom_.theta});
   // The coverage map follows the estimate: the best particle's pose after its update.
-  if (config_.planner == Planner::kExplore) explorer_.integrate(scan_, pose_, config_.beams);
+  if (config_.planner == Planner::kExplore && measurement_scan()) explorer_.integrate(scan_, pose_, config_.beams);
   return true;
 }
 
@@ -174,6 +179,17 @@ bool MappingController::plan(hal::TimeUs now) {
     explorer_.replan();
     replan_ = false;
   }
+  // The measurement a decision waits for (Measurement::kAtViewpoints): a look around from here.
+  // A look that timed out still ends the measurement, with the scans it took.
+  if (explorer_.measurement_wanted()) {
+    if (!look_started_) {
+      look_.start(now, pose_);
+      look_started_ = true;
+    } else if (!look_.active()) {
+      look_started_ = false;
+      explorer_.measurement_taken();
+    }
+  }
   const bool worked = explorer_.step(now, pose_, pursuit_.done(), blocked_);
   blocked_ = false;
   if (explorer_.take_new_path()) pursuit_.set_path(explorer_.path(), pose_);
@@ -187,6 +203,12 @@ hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt)
   if (explorer_.done()) {
     escape_.cancel();
     return limiter_.limit({now, 0.0, 0.0}, dt);
+  }
+  if (measures_at_viewpoints()) {
+    // Measuring turns in place (a disc cannot hit anything that way); the decision that follows
+    // is made standing, on the map of that measurement.
+    if (explorer_.measurement_wanted() || look_.active()) return limiter_.limit(look_.command(now, pose_), dt);
+    if (explorer_.state() == ExploreState::kDeciding) return limiter_.limit({now, 0.0, 0.0}, dt);
   }
   if (escape_.active()) {
     const EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);

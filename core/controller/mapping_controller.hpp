@@ -12,6 +12,7 @@
 
 #include "core/control/collision_check.hpp"
 #include "core/control/escape.hpp"
+#include "core/control/look_around.hpp"
 #include "core/control/pure_pursuit.hpp"
 #include "core/control/safety_gate.hpp"
 #include "core/control/velocity_limiter.hpp"
@@ -58,6 +59,7 @@ struct ControllerConfig {
   PursuitParams pursuit{};      // kExplore: path following
   CollisionParams collision{};  // kExplore: the scan-based check before every command
   EscapeParams escape{};        // kExplore: getting out of an obstacle's clearance before re-planning
+  LookAroundParams look{};      // kExplore with Measurement::kAtViewpoints: the measurement before a decision
   hal::TimeUs odometry_timeout = 200'000;
   hal::TimeUs laser_timeout = 500'000;
   // A kError from the odometry read raises kStopOdometryFault until a read returns kOk (a
@@ -133,6 +135,13 @@ class MappingController {
   bool current_pose(Pose2& out) const;
   bool integrate_known_pose();
   bool integrate_slam();
+  // Whether the current scan goes into the coverage map: every scan, or with
+  // Measurement::kAtViewpoints the look's scans only. The maps that are the run's output take
+  // every scan either way (the laser runs; only the exploration's knowledge is rationed).
+  bool measurement_scan();
+  bool measures_at_viewpoints() const {
+    return config_.planner == Planner::kExplore && config_.explore.measurement == Measurement::kAtViewpoints;
+  }
   hal::DriveCommand explore_command(hal::TimeUs now, double dt);
   void log_pose(hal::TimeUs stamp, const Pose2& pose);
 
@@ -150,6 +159,8 @@ class MappingController {
   Escape escape_;
   bool replan_ = false;         // an escape ended: the explorer decides again from here
   bool hold_for_plan_ = false;  // and the robot stands until that decision is made
+  LookAround look_;
+  bool look_started_ = false;  // look_ runs (or just ended) for the measurement the explorer waits for
   VelocityLimiter limiter_;
   SafetyGate gate_;
   std::span<StampedPose> trajectory_{};

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace core {
 namespace {
@@ -62,6 +63,7 @@ void Explorer::integrate(const hal::LaserScan& scan, const Pose2& pose, const Be
   if (b.usable_range > params_.coverage_range) b.usable_range = params_.coverage_range;
   if (b.max_clear_range > params_.coverage_range) b.max_clear_range = params_.coverage_range;
   coverage_.integrate(scan, pose, b);
+  ++stats_.coverage_scans;
   have_scan_ = true;
   sensor_ = compose(pose, beams.laser_mount);
   if (scan.beam_count > 0) {
@@ -78,8 +80,10 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
   switch (state_) {
     case ExploreState::kDone: return false;
     case ExploreState::kWaiting:
-      if (!have_scan_) return false;
-      start_decision();
+      // With kAtViewpoints the first scans come from the measurement this asks for.
+      if (!have_scan_ && params_.measurement == Measurement::kContinuous) return false;
+      decide();
+      if (state_ == ExploreState::kMeasuring) return true;
       break;
     case ExploreState::kDriving: {
       // Progress along the path, not towards the target: a path through a door behind the
@@ -101,23 +105,25 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
         // settled: one the robot stood on but still sees unknown beside it is behind the laser
         // or under the robot, and the blacklist already keeps the robot from standing there again.
         looked_frontier_ = target_cell_ != target_frontier_ ? target_frontier_ : -1;
-        start_decision();
+        decide();
       } else if (blocked) {
         ++stats_.blocked_replans;
         if (++blocked_count_ >= params_.max_blocked) blacklist(target_.x, target_.y);
-        start_decision();
+        decide();
       } else if (now - last_progress_ > params_.no_progress_timeout) {
         ++stats_.no_progress_replans;
         blacklist(target_.x, target_.y);
-        start_decision();
+        decide();
       } else if (!needs_gain(params_.selection.strategy) && target_explored()) {
         ++stats_.explored_replans;
-        start_decision();
+        decide();
       } else {
         return false;
       }
+      if (state_ == ExploreState::kMeasuring) return true;
       break;
     }
+    case ExploreState::kMeasuring: return false;
     case ExploreState::kDeciding: break;
   }
   const hal::TimeUs t0 = meter_ != nullptr ? meter_->now() : 0;
@@ -130,6 +136,23 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
 void Explorer::replan() {
   if (state_ != ExploreState::kDriving && state_ != ExploreState::kDeciding) return;
   ++stats_.escape_replans;
+  decide();
+}
+
+void Explorer::decide() {
+  if (params_.measurement == Measurement::kContinuous) {
+    start_decision();
+    return;
+  }
+  state_ = ExploreState::kMeasuring;
+}
+
+void Explorer::measurement_taken() {
+  if (state_ != ExploreState::kMeasuring) return;
+  ++stats_.measurements;
+  // The measurement looked all around: any frontier cell was in view (settle_after_arrival).
+  fov_min_ = -std::numbers::pi;
+  fov_max_ = std::numbers::pi;
   start_decision();
 }
 

@@ -35,8 +35,19 @@
 
 namespace core {
 
+// When the coverage map takes scans. kContinuous: every scan, also while driving (a robot whose
+// laser runs all the time). kAtViewpoints: only the measurement the robot takes before each
+// decision, standing (thesis ch. 3's model, in which a strategy pays for every measurement;
+// core/control/look_around.hpp).
+enum class Measurement : std::uint8_t { kContinuous, kAtViewpoints };
+
+constexpr const char* to_string(Measurement m) {
+  return m == Measurement::kAtViewpoints ? "viewpoints" : "continuous";
+}
+
 struct ExploreParams {
   SelectionParams selection{};
+  Measurement measurement = Measurement::kContinuous;
   CoverageParams coverage{};
   GainParams gain{.rays = 36, .max_range = 8.0};  // 10 degree rays: a quarter of a decision's gain time at 72
   CostParams cost{.robot_radius = 0.25, .safety_margin = 0.10};  // the collision check keeps 0.02 m
@@ -88,7 +99,8 @@ struct ExploreParams {
   int gains_per_step = 6;
 };
 
-enum class ExploreState : std::uint8_t { kWaiting, kDeciding, kDriving, kDone };
+// kMeasuring (kAtViewpoints only): the next decision waits for the controller's measurement.
+enum class ExploreState : std::uint8_t { kWaiting, kMeasuring, kDeciding, kDriving, kDone };
 
 enum class Termination : std::uint8_t { kNone, kExplored, kNoReachableTarget, kEntropyNotChanging };
 
@@ -104,6 +116,8 @@ constexpr const char* to_string(Termination t) {
 
 struct ExploreStats {
   std::uint64_t decisions = 0;
+  std::uint64_t measurements = 0;        // kAtViewpoints: measurements taken (measurement_taken())
+  std::uint64_t coverage_scans = 0;      // scans integrated into the coverage map
   std::uint64_t arrivals = 0;
   std::uint64_t blocked_replans = 0;     // the collision check stopped the robot
   std::uint64_t escape_replans = 0;      // the robot got out of an obstacle's clearance (replan())
@@ -134,8 +148,14 @@ class Explorer {
   Status init(Arena& arena, const GridGeometry& geometry, const ExploreParams& params,
               hal::MonotonicClock* meter);
 
-  // Estimate rate: one scan at the estimated pose.
+  // Estimate rate: one scan at the estimated pose (with kAtViewpoints, the measurement's scans only).
   void integrate(const hal::LaserScan& scan, const Pose2& pose, const BeamModelParams& beams);
+
+  // kAtViewpoints: the explorer waits for a measurement at the robot's pose before it decides.
+  // The controller takes it (integrate() with the measurement's scans), then reports it done;
+  // a measurement covers the full circle around the robot.
+  bool measurement_wanted() const { return state_ == ExploreState::kMeasuring; }
+  void measurement_taken();
 
   // Plan rate. `path_done`: the follower reached the end of the current path. `blocked`: the
   // collision check stopped the robot this cycle. Returns true when it did work.
@@ -180,6 +200,8 @@ class Explorer {
  private:
   enum class Phase : std::uint8_t { kSnapshot, kCostMap, kFrontiers, kTravel, kCandidates, kGains, kChoose };
 
+  // Starts a decision, or with kAtViewpoints first asks for the measurement it decides on.
+  void decide();
   void start_decision();
   void run_phase(const Pose2& pose);
   void snapshot_rows();

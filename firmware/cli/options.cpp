@@ -168,6 +168,9 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     std::uint64_t n = 0;
     if (!parse_u64(value, n) || n < 1 || n > 255) return bad("expected observations 1..255");
     o.count_n = static_cast<int>(n);
+  } else if (name == "measure") {
+    if (value != "continuous" && value != "viewpoints") return bad("expected continuous or viewpoints");
+    o.measure = value;
   } else if (name == "explore-pose") {
     if (value != "slam" && value != "truth") return bad("expected slam or truth");
     o.explore_pose = value;
@@ -351,6 +354,11 @@ Exploration (--mode explore; docs/exploration.md):
                            (default 1.0; an unobserved cell has log(11) = 2.40)
   --explore-pose slam|truth
                            explore with the SLAM estimate (default) or the true pose
+  --measure continuous|viewpoints
+                           what the coverage map takes: every scan (default), or only a
+                           measurement before each decision, the robot standing and turning to
+                           look all around (thesis ch. 3's model); the output map
+                           takes every scan either way
 Simulation:
   --laser sick|hokuyo      sick: 180 deg, 181 beams, 30 m; hokuyo: 240 deg, 683 beams, 5.6 m
   --pose-source truth|odometry

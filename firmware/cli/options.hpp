@@ -44,6 +44,7 @@ struct Options {
   std::string strategy = "ig_cl";       // cl | ig | ig_win | ig_cl | count
   double alpha = 0.4;                   // ig_cl: weight of the information gain
   int count_n = 1;                      // count: a cell is explored after this many observations
+  std::string measure = "continuous";   // continuous | viewpoints (core::Measurement)
   std::string explore_pose = "slam";    // slam: the SLAM estimate; truth: the true pose (thesis ch. 3)
   double entropy_threshold = 1.0;       // nats: a cell is explored below it
   bool realtime = false;

@@ -15,6 +15,7 @@ core::ExploreParams explore_params(const Options& o, double robot_radius) {
   p.selection.strategy = strategy_of(o.strategy);
   p.selection.alpha = o.alpha;
   p.count_n = o.count_n;
+  p.measurement = o.measure == "viewpoints" ? core::Measurement::kAtViewpoints : core::Measurement::kContinuous;
   p.entropy_threshold = o.entropy_threshold;
   p.cost.robot_radius = robot_radius;
   // With the SLAM estimate, far beams are cut at the gain's ray range, and a block is free for

@@ -83,6 +83,35 @@ TEST_CASE("office, scan counting, seed 9: the robot gets out of a door jamb's cl
   CHECK(json_number(s, "allocations_after_init") == 0);
 }
 
+TEST_CASE("measuring at viewpoints: every decision follows a look around, and one look per cell leaves cells uncertain", "[e2e][explore][look]") {
+  // Thesis ch. 3's model (--measure viewpoints): the coverage map takes only the two scans of the
+  // look before each decision. Scan counting with n = 1 then stops with many cells seen once,
+  // above the entropy threshold, where CL goes on until they are below it (thesis table 3.1).
+  const std::string dir = test_support::temp_dir("explore-viewpoints");
+  double above[2] = {0, 0};
+  int k = 0;
+  for (const char* strategy : {"cl", "count"}) {
+    INFO(strategy);
+    const std::string out = dir + "/" + strategy;
+    const auto r = run_onboard(std::string("--world office --mode explore --explore-pose truth --measure viewpoints --strategy ") +
+                               strategy + " --seed 1 --no-progress --out " + out);
+    REQUIRE(r.status == 0);
+    const std::string s = read_file(out + "/summary.json");
+    INFO(s);
+    CHECK(s.find("\"end_reason\": \"exploration_done\"") != std::string::npos);
+    CHECK(s.find("\"measure\": \"viewpoints\"") != std::string::npos);
+    const double measurements = json_number(s, "measurements");
+    CHECK(measurements > 20);
+    CHECK(measurements == json_number(s, "decisions"));
+    CHECK(json_number(s, "coverage_scans") == 2 * measurements);
+    CHECK(json_number(s, "mapped_percent") >= 98.0);
+    CHECK(json_number(s, "collisions") == 0);
+    CHECK(json_number(s, "allocations_after_init") == 0);
+    above[k++] = json_number(s, "cells_above_entropy_threshold");
+  }
+  CHECK(above[1] > 5 * above[0]);
+}
+
 TEST_CASE("exploration is deterministic: same world and seed, same trajectory", "[e2e][explore][determinism]") {
   const std::string dir = test_support::temp_dir("explore-det");
   const std::string world = slit_world(dir);
