@@ -357,8 +357,8 @@ Exploration (--mode explore; docs/exploration.md):
   --measure continuous|viewpoints
                            what the coverage map takes: every scan (default), or only a
                            measurement before each decision, the robot standing and turning to
-                           look all around (thesis ch. 3's model); the output map
-                           takes every scan either way
+                           look all around (thesis ch. 3's model); the output map takes
+                           every scan either way
 Simulation:
   --laser sick|hokuyo      sick: 180 deg, 181 beams, 30 m; hokuyo: 240 deg, 683 beams, 5.6 m
   --pose-source truth|odometry
