@@ -83,15 +83,21 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     return UpdateResult::kFirstScan;
   }
 
-  const OdometryDelta u = OdometryMotionModel::decompose(last_odometry_, odometry);
+  // Gating on the odometry since the last update, as GMapping does.
+  const OdometryDelta u_odometry = OdometryMotionModel::decompose(last_odometry_, odometry);
   const double turned = std::abs(normalize_angle(odometry.theta - last_odometry_.theta));
-  if (u.trans < params_.linear_update && turned < params_.angular_update) {
+  const Pose2 since = motion_since_update(odometry);
+  if (u_odometry.trans < params_.linear_update && turned < params_.angular_update) {
     ++stats_.skipped;
-    log_gated(odometry, stamp);
+    Pose2 moved = since;
+    if (params_.match_gated_scans) match_gated(scan, odometry, since, moved);
+    log_gated(moved, stamp);
     return UpdateResult::kSkipped;
   }
   // The same motion expressed in each particle's frame: odometry frame deltas are applied
   // relative to the particle's own heading.
+  const OdometryDelta u = gated_fix_ ? OdometryMotionModel::decompose(Pose2{}, since) : u_odometry;
+  const double search = heading_search(odometry);
   matcher_.prepare(scan, params_.beams.laser_mount, params_.map_geometry.resolution);
   if (matcher_.beams() == 0) {
     ++stats_.rejected_inputs;
@@ -101,7 +107,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     if (twin_[i] < i) {
       proposals_[i] = proposals_[twin_[i]];
     } else {
-      compute_proposal(current_[i], u, proposals_[i]);
+      compute_proposal(current_[i], u, search, proposals_[i]);
     }
     new_poses_[i] = draw(current_[i], proposals_[i], u, gains_[i]);
   }
@@ -120,6 +126,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     twin_[i] = i;  // every pose was drawn anew: no two particles are alike any more
   }
   last_odometry_ = odometry;
+  gated_fix_ = false;
   ++stats_.updates;
   normalize();
   // Resampling comes before the map update: the scan goes only into the maps that survive, and
@@ -146,24 +153,49 @@ void Rbpf::integrate_scan(const hal::LaserScan& scan) {
   }
 }
 
-void Rbpf::log_gated(const Pose2& odometry, hal::TimeUs stamp) {
+Pose2 Rbpf::motion_since_update(const Pose2& odometry) const {
+  if (!gated_fix_) return relative(last_odometry_, odometry);
+  return compose(fix_motion_, relative(fix_odometry_, odometry));
+}
+
+double Rbpf::heading_search(const Pose2& odometry) const {
+  // Only the odometry since the last fix can be wrong; a fix's own error is the matcher's.
+  const OdometryDelta d = OdometryMotionModel::decompose(gated_fix_ ? fix_odometry_ : last_odometry_, odometry);
+  const MotionModelParams& m = params_.motion;
+  const double turn_sigma = m.stt * (std::abs(d.rot1) + std::abs(d.rot2));
+  const double cap = std::fmax(params_.max_rotation_search, std::fmin(params_.max_turn_rotation_search, 3.0 * turn_sigma));
+  return std::fmin(cap, 3.0 * (turn_sigma + m.str * d.trans));
+}
+
+bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved) {
+  matcher_.prepare(scan, params_.beams.laser_mount, params_.map_geometry.resolution);
+  if (matcher_.beams() == 0) return false;
+  const Particle& p = current_[best_particle()];
+  MatchResult match;
+  std::uint32_t evaluations = 0;
+  const Pose2 mode = matcher_.optimize(p.map, compose(p.pose, since), heading_search(odometry), match, evaluations);
+  stats_.evaluations += evaluations;
+  if (matcher_.failed(match)) return false;
+  ++stats_.gated_matches;
+  moved = fix_motion_ = relative(p.pose, mode);
+  fix_odometry_ = odometry;
+  gated_fix_ = true;
+  return true;
+}
+
+void Rbpf::log_gated(const Pose2& moved, hal::TimeUs stamp) {
   if (gated_count_ == gated_.size()) {
     ++stats_.unlogged_scans;
     return;
   }
-  const Pose2 moved = relative(last_odometry_, odometry);
   gated_[gated_count_++] = {stamp, static_cast<float>(moved.x), static_cast<float>(moved.y),
                             static_cast<float>(moved.theta), static_cast<std::uint32_t>(stats_.updates)};
 }
 
-void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out) {
+void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double search, Proposal& out) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   MatchResult match;
   std::uint32_t evaluations = 0;
-  // Search the heading over three standard deviations of the odometry's rotation error.
-  const MotionModelParams& m = params_.motion;
-  const double rot_sigma = m.stt * (std::abs(u.rot1) + std::abs(u.rot2)) + m.str * u.trans;
-  const double search = std::fmin(params_.max_rotation_search, 3.0 * rot_sigma);
   const Pose2 mode = matcher_.optimize(p.map, predicted, search, match, evaluations);
   stats_.evaluations += evaluations;
   out.failed = matcher_.failed(match);

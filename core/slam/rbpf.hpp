@@ -35,7 +35,20 @@ struct RbpfParams {
   double linear_update = 1.0;          // m travelled before the next update (GMapping linearUpdate)
   double angular_update = 0.5;         // rad turned (GMapping angularUpdate)
   double resample_threshold = 0.5;     // resample when N_eff < threshold * N (GMapping)
-  double max_rotation_search = 0.35;   // rad; cap of the matcher's heading search (3 sigma of u)
+  // The matcher's heading search covers 3 sigma of the odometry's rotation error since the pose
+  // was last fixed by a scan, at most max_rotation_search; when the odometry turned, up to
+  // 3 stt (|rot1| + |rot2|) but at most max_turn_rotation_search. Turning is where the odometry's
+  // heading goes wrong most (ACES under Intel-calibrated noise: 0.5-1.0 rad in one update while
+  // turning in place), while a wide search on a straight stretch only finds wrong peaks in
+  // featureless corridors (FHW); docs/benchmarks/slam.md.
+  double max_rotation_search = 0.35;       // rad (3 sigma of Intel's raw odometry per update, about)
+  double max_turn_rotation_search = 0.8;   // rad
+  // A scan the gating skips is matched against the best particle's map (one particle, the
+  // heading search included): the matched pose goes into the gated log instead of the odometry's,
+  // and the next update starts every particle's prediction from it (the motion since the last
+  // update is the matched one, then odometry). The odometry's error no longer piles up between
+  // updates, where gating on its (wrong) rotation let 1 rad of heading error through.
+  bool match_gated_scans = true;
   // Proposal sampling grid around the matched pose (GMapping llsamplerange / llsamplestep,
   // lasamplerange / lasamplestep): 3 x 3 x 3 = 27 poses by default.
   double sample_range_xy = 0.01;
@@ -86,6 +99,7 @@ struct RbpfStats {
   std::uint64_t rejected_inputs = 0;
   std::uint64_t resamplings = 0;
   std::uint64_t match_failures = 0;   // particle-updates that fell back to the motion model
+  std::uint64_t gated_matches = 0;    // gated scans whose match fixed the pose (match_gated_scans)
   std::uint64_t evaluations = 0;      // scan-likelihood evaluations
   std::uint64_t unlogged_scans = 0;   // gated scans beyond the gated log's capacity
   double last_neff = 0.0;
@@ -130,10 +144,18 @@ class Rbpf {
     double chol[3][3] = {{0.0}, {0.0}, {0.0}};  // lower Cholesky factor of its covariance
     double gain = 0.0;
   };
-  void compute_proposal(Particle& p, const OdometryDelta& u, Proposal& out);
+  void compute_proposal(Particle& p, const OdometryDelta& u, double search, Proposal& out);
+  // The heading search range for a scan at `odometry` (see max_rotation_search).
+  double heading_search(const Pose2& odometry) const;
+  // The motion since the last update as the filter believes it: up to the last gated scan whose
+  // match fixed the pose, that match; odometry from there.
+  Pose2 motion_since_update(const Pose2& odometry) const;
+  // Matches a gated scan against the best particle's map; on success records the fix and returns
+  // true with `moved` (the matched motion since the last update).
+  bool match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
   // Appends a scan skipped by the gating to the gated log (a refused update logs nothing).
-  void log_gated(const Pose2& odometry, hal::TimeUs stamp);
+  void log_gated(const Pose2& moved, hal::TimeUs stamp);
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
   void resample();
@@ -168,6 +190,11 @@ class Rbpf {
   GridGeometry patch_grid_{};
   bool started_ = false;
   Pose2 last_odometry_{};
+  // The last gated scan whose match fixed the pose: its odometry and its matched motion since
+  // the last update (relative to the pose of the particle it was matched on).
+  bool gated_fix_ = false;
+  Pose2 fix_odometry_{};
+  Pose2 fix_motion_{};
   RbpfStats stats_{};
 };
 

@@ -476,6 +476,31 @@ Pose2 ScanMatcher::climb_and_align(const SlamMap& map, const Pose2& start, Match
   return pose;
 }
 
+int ScanMatcher::heading_peaks(const double* scores, int steps, int best_k, int* peaks) const {
+  const int wanted = std::clamp(p_.heading_peaks, 1, kMaxHeadingPeaks);
+  peaks[0] = best_k;
+  int count = 1;
+  const double floor = p_.peak_ratio * scores[steps + best_k];
+  while (count < wanted) {
+    double next = -1.0;
+    int next_k = 0;
+    for (int k = -steps; k <= steps; ++k) {
+      const double s = scores[steps + k];
+      const bool peak = (k == -steps || s >= scores[steps + k - 1]) && (k == steps || s >= scores[steps + k + 1]);
+      if (!peak || !(s > next) || s < floor) continue;
+      bool apart = true;
+      for (int q = 0; q < count; ++q) apart = apart && std::abs(k - peaks[q]) >= p_.peak_separation;
+      if (apart) {
+        next = s;
+        next_k = k;
+      }
+    }
+    if (next < 0.0) break;
+    peaks[count++] = next_k;
+  }
+  return count;
+}
+
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                             std::uint32_t& evaluations) {
   evaluations = 0;
@@ -483,13 +508,13 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
   const auto turned = [&](int k) {
     return Pose2{start.x, start.y, normalize_angle(start.theta + k * p_.rotation_search_step)};
   };
-  int best_k = 0, second_k = 0;
-  bool have_second = false;
+  int peaks[kMaxHeadingPeaks] = {0};
+  int count = 1;
   if (rotation_range > 0.0 && p_.rotation_search_step > 0.0) {
     const std::size_t stride = static_cast<std::size_t>(p_.rotation_search_stride < 1 ? 1 : p_.rotation_search_stride);
-    constexpr int kMaxSteps = 64;
-    const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, kMaxSteps));
-    double scores[2 * kMaxSteps + 1];  // turned(k) at scores[steps + k]
+    const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, kMaxHeadingSteps));
+    double scores[2 * kMaxHeadingSteps + 1];  // turned(k) at scores[steps + k]
+    int best_k = 0;
     scores[steps] = evaluate(map, start, stride, MatchTerms::kScore).score;
     ++evaluations;
     // Outward from the start, so that among equal scores the smallest correction wins.
@@ -501,33 +526,30 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
         if (scores[steps + j] > scores[steps + best_k]) best_k = j;
       }
     }
-    // The best other local maximum, far enough from the first to lie in another basin.
-    if (p_.second_peak_ratio > 0.0) {
-      double second = -1.0;
-      for (int k = -steps; k <= steps; ++k) {
-        const double s = scores[steps + k];
-        const bool peak = (k == -steps || s >= scores[steps + k - 1]) && (k == steps || s >= scores[steps + k + 1]);
-        if (peak && std::abs(k - best_k) >= p_.second_peak_separation && s > second) {
-          second = s;
-          second_k = k;
-        }
-      }
-      have_second = second >= p_.second_peak_ratio * scores[steps + best_k];
-    }
+    count = heading_peaks(scores, steps, best_k, peaks);
   }
-  Pose2 pose = climb_and_align(map, turned(best_k), best, evaluations);
-  if (have_second) {
-    ++second_starts_;
+  Pose2 pose = climb_and_align(map, turned(peaks[0]), best, evaluations);
+  if (count == 1) return pose;
+  ++second_starts_;
+  // Judged on every beam with the wide kernel, each right after its alignment (the cache is
+  // anchored there).
+  double fit = evaluate_cached(map, pose, 1, MatchTerms::kScore).score;
+  ++evaluations;
+  int winner = 0;
+  for (int q = 1; q < count; ++q) {
     MatchResult other;
-    const Pose2 alt = climb_and_align(map, turned(second_k), other, evaluations);
-    if (other.score > best.score) {
-      ++second_wins_;
+    const Pose2 alt = climb_and_align(map, turned(peaks[q]), other, evaluations);
+    const double alt_fit = evaluate_cached(map, alt, 1, MatchTerms::kScore).score;
+    ++evaluations;
+    if (alt_fit > fit) {
+      fit = alt_fit;
       best = other;
       pose = alt;
-    } else {
-      anchor(map, pose);  // callers expect the cache near the returned pose
+      winner = q;
     }
   }
+  if (winner != 0) ++second_wins_;
+  if (winner != count - 1) anchor(map, pose);  // callers expect the cache near the returned pose
   return pose;
 }
 

@@ -63,13 +63,18 @@ struct ScanMatcherParams {
   // heading errors of 10-25 deg between updates (Intel) are outside hill climbing's basin.
   double rotation_search_step = 0.0175;  // rad (1 deg)
   int rotation_search_stride = 4;
-  // The coarse heading score can put the right heading second: when another local maximum at
-  // least second_peak_separation steps away scores at least second_peak_ratio of the best, the
-  // climb and alignment also run from there and the better final fit wins (0: never). On Intel
-  // this fires for about 3 % of the proposals and the second start wins almost half of those;
-  // it removed the misaligned updates behind the bad seeds (docs/benchmarks/slam.md).
-  double second_peak_ratio = 0.9;
-  int second_peak_separation = 5;
+  // The coarse heading score (every 4th beam) can put the right heading below a wrong one, more
+  // often the wider the search. So besides its best, up to heading_peaks - 1 other local maxima
+  // that score at least peak_ratio of the best and lie at least peak_separation steps from every
+  // peak already chosen are climbed and aligned too, and the one whose aligned pose scores best
+  // on every beam with the wide kernel wins (1: the best coarse peak only). The wide kernel on
+  // every beam says how much of the scan the map explains; the sharp kernel that the alignment
+  // maximises rewards a few beams lying exactly on a wall and chose wrong headings on the
+  // perturbed logs. Two peaks (ratio 0.9, sharp judge) or three lost seeds of ACES / FHW under
+  // the 0.8 rad search; four did not (docs/benchmarks/slam.md).
+  int heading_peaks = 4;
+  double peak_ratio = 0.8;
+  int peak_separation = 5;
   // The match fails (no information in the scan, thesis 6.5.4) when fewer than this share of
   // the used beams found a partner in the map.
   double min_matched_fraction = 0.25;
@@ -96,6 +101,10 @@ class ScanMatcher {
  public:
   // A window row (2 kernel + 1 cells) is read as one 32-bit word of full-cell bits.
   static constexpr int kMaxKernel = 15;
+  // Heading peaks one optimisation can climb (heading_peaks is clamped to it).
+  static constexpr int kMaxHeadingPeaks = 8;
+  // Steps of the heading search on each side (rotation_range / rotation_search_step is clamped to it).
+  static constexpr int kMaxHeadingSteps = 64;
 
   explicit ScanMatcher(const ScanMatcherParams& p = {}) { set_params(p); }
   void set_params(const ScanMatcherParams& p);
@@ -120,10 +129,10 @@ class ScanMatcher {
                               MatchTerms terms = MatchTerms::kBoth) const;
 
   // A heading search over +-rotation_range (0: none), hill climbing (GMapping's optimiser: six
-  // moves, halving steps), then the sharp-kernel alignment; from a second heading peak as well
-  // when the search found one nearly as good. Returns the best pose; `best`
-  // receives its score and beam counts (no likelihood); `evaluations` counts map evaluations
-  // spent (coarse ones included). Leaves the window cache anchored near the returned pose.
+  // moves, halving steps), then the sharp-kernel alignment; from the other heading peaks as well
+  // when the search found some nearly as good (heading_peaks). Returns the best pose; `best`
+  // receives its alignment's score and beam counts (no likelihood); `evaluations` counts map
+  // evaluations spent (coarse ones included). Leaves the window cache anchored near the returned pose.
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                  std::uint32_t& evaluations);
 
@@ -136,7 +145,7 @@ class ScanMatcher {
   std::size_t beams() const { return count_; }
   // Cache fills done since construction (for the benchmark's accounting).
   std::uint64_t anchors() const { return anchors_; }
-  // Optimisations that also climbed from a second heading peak, and those where it won.
+  // Optimisations that also climbed from other heading peaks, and those where another peak won.
   std::uint64_t second_starts() const { return second_starts_; }
   std::uint64_t second_wins() const { return second_wins_; }
 
@@ -156,6 +165,8 @@ class ScanMatcher {
               std::uint32_t& evaluations);
   // Climb and alignment from `start` (the cache anchored there first).
   Pose2 climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
+  // The heading search's local maxima to climb, best first (see heading_peaks); returns how many.
+  int heading_peaks(const double* scores, int steps, int best_k, int* peaks) const;
 
   struct Beam {
     double hit_x, hit_y;    // endpoint in the robot frame, in cells

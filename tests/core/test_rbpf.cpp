@@ -29,8 +29,10 @@ struct FilterRig {
   sim::SimLaser laser;
   core::Rng noise{5};
 
-  explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5) {
+  explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5,
+                     bool match_gated = true) {
     core::RbpfParams p;
+    p.match_gated_scans = match_gated;
     p.particles = particles;
     p.resample_threshold = resample_threshold;
     p.start = {2.0, 7.5, 0.0};
@@ -144,7 +146,7 @@ TEST_CASE("rbpf: the trajectory tree holds exactly the nodes the particles desce
 }
 
 TEST_CASE("rbpf: a scan skipped by the gating is logged with its odometry since the last update", "[rbpf]") {
-  FilterRig rig(12);
+  FilterRig rig(12, 4096, 0.5, /*match_gated=*/false);
   for (int i = 0; i < 8; ++i) rig.step(i);
   REQUIRE(rig.filter->stats().updates == 7);
   REQUIRE(rig.filter->gated_scans().empty());
@@ -168,6 +170,43 @@ TEST_CASE("rbpf: a scan skipped by the gating is logged with its odometry since 
   REQUIRE(rig.step(8) == core::UpdateResult::kUpdated);
   CHECK(rig.filter->trajectories().depth(rig.filter->leaf(0)) == 9);
   CHECK(rig.filter->stats().unlogged_scans == 0);
+}
+
+TEST_CASE("rbpf: a gated scan is matched; its heading error does not reach the log or the next update", "[rbpf]") {
+  // Turning almost in place (5 cm sideways: the odometry's rot1 and rot2 are large, as in the
+  // perturbed logs), the odometry reports 0.7 rad less turning than the truth, which is past
+  // the 0.35 rad straight-driving cap of the heading search but inside the turning cap.
+  for (const bool match : {true, false}) {
+    FilterRig rig(12, 4096, 0.5, match);
+    for (int i = 0; i < 8; ++i) rig.step(i);
+    const core::Pose2 last_odom{0.95 * 0.6 * 7, 0.0, 0.02 * 7};
+    const core::Pose2 last_truth{2.0 + 0.6 * 7, 7.5 + 0.1 * std::sin(7), 0.02 * 7};
+    const core::Pose2 true_move{0.0, 0.05, 0.85};
+    const core::Pose2 odom_move{0.0, 0.05, 0.15};  // 0.15 rad turned: gated
+    const hal::TimeUs stamp = 7'400'000;
+    REQUIRE(rig.filter->update(rig.scan_at(core::compose(last_truth, true_move), stamp),
+                               core::compose(last_odom, odom_move), stamp) == core::UpdateResult::kSkipped);
+    REQUIRE(rig.filter->gated_scans().size() == 1);
+    const double logged_turn = rig.filter->gated_scans()[0].motion_theta;
+    INFO("matching " << match << ": logged turn " << logged_turn);
+    if (match) {
+      CHECK(rig.filter->stats().gated_matches == 1);
+      CHECK(std::abs(logged_turn - 0.85) < 0.03);
+    } else {
+      CHECK(rig.filter->stats().gated_matches == 0);
+      CHECK(logged_turn == Approx(0.15).margin(1e-6));
+    }
+    // The next update (0.6 m on) starts from the matched heading and lands on the truth. (In
+    // this easy room the update's own climb also recovers the 0.7 rad without the match.)
+    const hal::TimeUs next = 8'000'000;
+    const core::Pose2 truth = core::compose(core::compose(last_truth, true_move), core::Pose2{0.6, 0.0, 0.0});
+    const core::Pose2 odom = core::compose(core::compose(last_odom, odom_move), core::Pose2{0.6, 0.0, 0.0});
+    REQUIRE(rig.filter->update(rig.scan_at(truth, next), odom, next) == core::UpdateResult::kUpdated);
+    const core::Pose2 est = rig.filter->pose(rig.filter->best_particle());
+    const double heading_error = std::abs(core::normalize_angle(est.theta - truth.theta));
+    INFO("heading error after the update " << heading_error);
+    if (match) CHECK(heading_error < 0.03);
+  }
 }
 
 TEST_CASE("rbpf: gated scans beyond the gated log's capacity are counted, updates go on", "[rbpf]") {

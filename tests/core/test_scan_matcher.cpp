@@ -138,46 +138,71 @@ TEST_CASE("scan matcher: the alignment started at the true pose stays there", "[
   }
 }
 
-TEST_CASE("scan matcher: a second heading peak is climbed too, and the better fit wins", "[matcher]") {
+TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit on every beam wins", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
   core::ScanMatcherParams one_peak;
-  one_peak.second_peak_ratio = 0.0;
-  core::ScanMatcherParams any_peak;
-  any_peak.second_peak_ratio = 0.01;  // every other local maximum qualifies
-  core::ScanMatcher single(one_peak), both(any_peak);
+  one_peak.heading_peaks = 1;
+  core::ScanMatcherParams many_peaks;
+  many_peaks.heading_peaks = core::ScanMatcher::kMaxHeadingPeaks;
+  many_peaks.peak_ratio = 0.01;  // every other local maximum qualifies
+  core::ScanMatcher single(one_peak), many(many_peaks);
   core::Rng rng(3);
   int wins = 0;
   for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
     const hal::LaserScan scan = f.scan_at(truth, t);
     t += 200'000;
     single.prepare(scan, {}, 0.05);
-    both.prepare(scan, {}, 0.05);
+    many.prepare(scan, {}, 0.05);
     for (int k = 0; k < 6; ++k) {
       const core::Pose2 start{truth.x + 0.05 * rng.gaussian(), truth.y + 0.05 * rng.gaussian(),
                               truth.theta + 0.2 * rng.gaussian()};
       core::MatchResult r1, r2;
       std::uint32_t e1 = 0, e2 = 0;
-      const std::uint64_t won_before = both.second_wins();
+      const std::uint64_t won_before = many.second_wins();
       const core::Pose2 a = single.optimize(f.map, start, 0.35, r1, e1);
-      const core::Pose2 b = both.optimize(f.map, start, 0.35, r2, e2);
-      INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << r1.score << ", two "
-                    << r2.score);
-      CHECK(r2.score >= r1.score);
-      if (both.second_wins() > won_before) {
+      const core::Pose2 b = many.optimize(f.map, start, 0.35, r2, e2);
+      const double fit_a = single.evaluate(f.map, a).score, fit_b = many.evaluate(f.map, b).score;
+      INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << fit_a << ", many " << fit_b);
+      CHECK(fit_b >= fit_a);
+      CHECK(e2 > e1);
+      if (many.second_wins() > won_before) {
         ++wins;
-        CHECK(r2.score > r1.score);
-        CHECK(e2 > e1);
+        CHECK(fit_b > fit_a);
       } else {
         CHECK(b.x == a.x);  // the first peak's result, unchanged
         CHECK(b.theta == a.theta);
       }
     }
   }
-  CHECK(both.second_starts() > 0);
+  CHECK(many.second_starts() == 18);
   CHECK(single.second_starts() == 0);
-  INFO("second peak won " << wins << " of " << both.second_starts());
-  CHECK(both.second_wins() == static_cast<std::uint64_t>(wins));
+  INFO("another peak won " << wins << " of " << many.second_starts());
+  CHECK(many.second_wins() == static_cast<std::uint64_t>(wins));
+}
+
+TEST_CASE("scan matcher: a heading 0.6 rad off is recovered by the 0.8 rad search of a turn", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  core::ScanMatcher matcher;
+  int recovered = 0;
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    matcher.prepare(scan, {}, 0.05);
+    for (const double offset : {0.6, -0.6}) {
+      const core::Pose2 start{truth.x + 0.03, truth.y - 0.03, truth.theta + offset};
+      core::MatchResult r;
+      std::uint32_t evals = 0;
+      const core::Pose2 wide = matcher.optimize(f.map, start, 0.8, r, evals);
+      INFO("truth heading " << truth.theta << " offset " << offset << ": off by "
+                            << core::normalize_angle(wide.theta - truth.theta));
+      CHECK(std::abs(core::normalize_angle(wide.theta - truth.theta)) < 0.01);
+      CHECK(std::hypot(wide.x - truth.x, wide.y - truth.y) < 0.035);
+      recovered += std::abs(core::normalize_angle(wide.theta - truth.theta)) < 0.01 ? 1 : 0;
+    }
+  }
+  CHECK(recovered == 6);
 }
 
 namespace {
