@@ -38,7 +38,6 @@ class LookAround {
     started_ = now;
     standing_since_ = -1;
   }
-  void cancel() { active_ = false; }
   bool active() const { return active_; }
   // Scans taken by the look in progress (or the last one).
   int scans() const { return scans_; }
