@@ -83,7 +83,6 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
       // With kAtViewpoints the first scans come from the measurement this asks for.
       if (!have_scan_ && params_.measurement == Measurement::kContinuous) return false;
       decide();
-      if (state_ == ExploreState::kMeasuring) return true;
       break;
     case ExploreState::kDriving: {
       // Progress along the path, not towards the target: a path through a door behind the
@@ -120,12 +119,13 @@ bool Explorer::step(hal::TimeUs now, const Pose2& pose, bool path_done, bool blo
       } else {
         return false;
       }
-      if (state_ == ExploreState::kMeasuring) return true;
       break;
     }
     case ExploreState::kMeasuring: return false;
     case ExploreState::kDeciding: break;
   }
+  // decide() asked for a measurement first (kAtViewpoints): the decision starts once it is taken.
+  if (state_ == ExploreState::kMeasuring) return true;
   const hal::TimeUs t0 = meter_ != nullptr ? meter_->now() : 0;
   run_phase(pose);
   if (meter_ != nullptr) decision_elapsed_ += meter_->now() - t0;
