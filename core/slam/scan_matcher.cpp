@@ -400,6 +400,10 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
     const double c = std::cos(theta), s = std::sin(theta);
     const Pose2 next{g.origin_x + (qxm - (c * pxm - s * pym)) * g.resolution,
                      g.origin_y + (qym - (s * pxm + c * pym)) * g.resolution, theta};
+    if (std::hypot(next.x - start.x, next.y - start.y) > p_.refine_max_shift ||
+        std::abs(normalize_angle(next.theta - start.theta)) > p_.refine_max_turn) {
+      break;  // not a refinement any more: the pairing has degenerated
+    }
     const bool converged = std::abs(next.x - current.x) < 1e-4 && std::abs(next.y - current.y) < 1e-4 &&
                            std::abs(normalize_angle(next.theta - current.theta)) < 1e-4;
     current = next;

@@ -58,6 +58,14 @@ struct ScanMatcherParams {
   // Values from ten-seed runs on Intel (docs/benchmarks/slam.md).
   double refine_sigma = 0.0025;  // m^2
   int refine_iterations = 20;
+  // The alignment refines the climb's pose by a cell or two. Where its pairing degenerates (few
+  // pairs, most on one wall of a long corridor) one closed-form step can leap metres: on MIT
+  // Killian under the perturbation benchmark 337 alignments of one run moved more than 0.3 m,
+  // up to 57 m and 3 rad, and the best particle jumped 13 m. No alignment on Intel, ACES, FHW
+  // or FR079 moved more than 0.3 m. A step that would leave these bounds around the
+  // alignment's start ends it; the best pose visited so far stands.
+  double refine_max_shift = 0.3;  // m
+  double refine_max_turn = 0.2;   // rad
   // Before hill climbing, headings within +-search_range of the start are tried in steps of
   // search_step on every search_stride-th beam, and the climb starts from the best: raw odometry
   // heading errors of 10-25 deg between updates (Intel) are outside hill climbing's basin.

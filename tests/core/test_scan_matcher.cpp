@@ -138,6 +138,39 @@ TEST_CASE("scan matcher: the alignment started at the true pose stays there", "[
   }
 }
 
+TEST_CASE("scan matcher: the alignment never moves the pose beyond its bounds", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  const hal::LaserScan scan = f.scan_at(truth, t);
+  // A climb that cannot move (micrometre steps), so what moves the pose is the alignment.
+  core::ScanMatcherParams still;
+  still.linear_step = 1e-6;
+  still.angular_step = 1e-6;
+  core::ScanMatcherParams bounded = still;
+  bounded.refine_max_shift = 0.015;
+  bounded.refine_max_turn = 0.005;
+  core::ScanMatcher free_matcher(still), bounded_matcher(bounded);
+  free_matcher.prepare(scan, {}, 0.05);
+  bounded_matcher.prepare(scan, {}, 0.05);
+  for (const core::Pose2& o : {core::Pose2{0.04, -0.02, 0.0}, core::Pose2{-0.035, 0.0, 0.01}, core::Pose2{0.0, 0.04, -0.01}}) {
+    const core::Pose2 start{truth.x + o.x, truth.y + o.y, truth.theta + o.theta};
+    core::MatchResult r;
+    std::uint32_t evals = 0;
+    const core::Pose2 unbounded = free_matcher.optimize(f.map, start, 0.0, r, evals);
+    const core::Pose2 held = bounded_matcher.optimize(f.map, start, 0.0, r, evals);
+    INFO("offset " << o.x << " " << o.y << " " << o.theta << ": unbounded alignment ends "
+                   << std::hypot(unbounded.x - truth.x, unbounded.y - truth.y) << " m from the truth, the bounded one "
+                   << std::hypot(held.x - start.x, held.y - start.y) << " m from its start");
+    // The default bounds (0.3 m, 0.2 rad) let the alignment reach the truth from here ...
+    CHECK(std::hypot(unbounded.x - truth.x, unbounded.y - truth.y) < 0.01);
+    // ... the tight ones stop it on the way, never past them.
+    CHECK(std::hypot(held.x - start.x, held.y - start.y) <= bounded.refine_max_shift + 1e-5);
+    CHECK(std::abs(core::normalize_angle(held.theta - start.theta)) <= bounded.refine_max_turn + 1e-5);
+    CHECK(std::hypot(held.x - truth.x, held.y - truth.y) > 0.015);
+  }
+}
+
 TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit on every beam wins", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
