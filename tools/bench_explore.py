@@ -167,11 +167,13 @@ def decision_world(a):
         f.write("image: world.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
                 "occupied_thresh: 0.65\nfree_thresh: 0.196\nstart: [4.0, 4.0, 0.0]\n")
     world = os.path.join(d, "world.yaml")
+    if a.extra:
+        print(f"extra flags: {a.extra}\n")
     print("| world | strategy | seed | decisions | decision median ms | decision max ms | explored % | termination |"
           " control task overruns | simulated s |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for st in ("ig_cl", "cl"):
-        r = run_one(a.build, world, st, 1, "truth", a.particles, ["--duration", "3600"])
+        r = run_one(a.build, world, st, 1, "truth", a.particles, ["--duration", "3600"] + a.extra.split())
         print(f"| 40 m x 40 m, 5 x 5 rooms | {st} | 1 | {r['decisions']} | {r['dec_med']:.1f} | {r['dec_max']:.1f} |"
               f" {r['explored']:.2f} | {r['termination']} | {r['control_overruns']} | {r['sim_s']:.0f} |")
     shutil.rmtree(d, ignore_errors=True)
