@@ -22,20 +22,22 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   // 361-beam scans, so 480 per particle leaves a margin. The 30-particle default
   // keeps the default pool (14500, under 64 MiB reserved); larger filters get what they need, up
   // to the compile-time cap.
-  // A map larger than the default holds more of the building, shared by all particles: a quarter
-  // of the extra extent's patches on top (MIT Killian at 300 m: the best map has 6695 written
-  // patches of 35344, and 30 particles peaked at 13402 patches). The default extent
-  // adds nothing.
+  // A map larger than the default holds more of the building: a quarter of the extra extent's
+  // patches on top at 30 particles, in proportion to the particle count (MIT Killian at 300 m:
+  // the best map has 6695 written patches of 35344, and 30 particles peaked at 13402 patches;
+  // on its 272 m map 80 particles peaked at 50046, as each lineage keeps its own copies of the
+  // long stretches since it last merged with the others). The default extent adds nothing.
   const std::size_t map_patches = static_cast<std::size_t>(patches) * static_cast<std::size_t>(patches);
   const std::size_t default_patches =
       static_cast<std::size_t>(core::config::kDefaultMapPatchesPerAxis) * core::config::kDefaultMapPatchesPerAxis;
-  const std::size_t wanted = 480 * p.particles + (map_patches > default_patches ? (map_patches - default_patches) / 4 : 0);
+  const std::size_t extra = map_patches > default_patches ? (map_patches - default_patches) * p.particles / 120 : 0;
+  const std::size_t wanted = 480 * p.particles + extra;
   if (wanted > p.patch_pool_size) p.patch_pool_size = std::min(wanted, core::config::kMaxSlamPatches);
   // Each particle carves two patch-handle tables of the map's extent (4 bytes per patch): 0.9 MiB
-  // at the default 30 particles and 102.4 m, but 17.6 MiB at 80 particles and 272 m, when the
-  // capped pool (144 MiB) would no longer fit the arena. Then the pool takes what is left, so the
-  // run starts with fewer patches (an update that could exhaust them is refused and counted)
-  // instead of failing at init. No configuration up to 128 particles at 102.4 m is affected.
+  // at the default 30 particles and 102.4 m, 17.6 MiB at 80 particles and 272 m, 64 MiB at 128
+  // particles and the largest map. Where pool and tables would not fit the arena, the pool takes
+  // what is left, so the run starts with fewer patches (an update that could exhaust them is
+  // refused and counted) instead of failing at init.
   const std::size_t tables = 2 * p.particles * map_patches * sizeof(core::PatchHandle);
   // Per pool patch: its cells, full-cell bits, reference count and free-list entry, and Rbpf's
   // one clone-count byte.

@@ -2,6 +2,7 @@
 // geometry around the start, the default left as it was, and the patch pool kept inside the arena.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -52,9 +53,9 @@ TEST_CASE("the default SLAM map is unchanged: 2048 cells around the start, the d
   CHECK(p.patch_pool_size == core::RbpfParams{}.patch_pool_size);
   CHECK_FALSE(inside(p.map_geometry, start.x - 60.0, start.y));
   o.particles = 80;
-  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
+  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == 480 * 80);
   o.particles = static_cast<int>(core::config::kMaxParticles);
-  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
+  CHECK(firmware::slam_params(o, start, 30.0).patch_pool_size == std::min<std::size_t>(480 * core::config::kMaxParticles, core::config::kMaxSlamPatches));
 }
 
 TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away lands inside", "[map_extent]") {
@@ -82,13 +83,15 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
   CHECK(inside(q.map_geometry, 20.5, -65.0));
 }
 
-TEST_CASE("a large map at many particles shrinks the pool to what the arena holds", "[map_extent]") {
+TEST_CASE("a large map at many particles gets its share of the extent; the largest shrinks the pool to what the arena holds", "[map_extent]") {
   firmware::Options o;
-  o.map_size_m = 300.0;
+  o.map_size_m = 272.0;  // MIT Killian (bench_perturb.py): 170 x 170 patches
   o.particles = 80;
   const core::RbpfParams p = firmware::slam_params(o, {}, 30.0);
-  CHECK(p.patch_pool_size < core::config::kMaxSlamPatches);
-  CHECK(p.patch_pool_size > 30000);
+  // 480 per particle and the extra extent's patches in proportion to 80 of 120 particles: room
+  // for the 50046 measured on Killian.
+  CHECK(p.patch_pool_size == 480 * 80 + (170 * 170 - 4096) * 80 / 120);
+  CHECK(p.patch_pool_size > 50046);
   CHECK(pool_and_tables(p) + firmware::kSlamArenaReserveBytes <= core::config::kArenaBytes);
   // The largest map at the most particles: 64 MiB of tables, the pool gets the rest.
   o.map_size_m = firmware::kMaxMapSizeM;
