@@ -138,6 +138,34 @@ TEST_CASE("scan matcher: the alignment started at the true pose stays there", "[
   }
 }
 
+TEST_CASE("scan matcher: a scan with a sixth of its beams on the mapped walls still matches", "[matcher]") {
+  // Sparse logs (MIT Killian: a scan every 1.1 m) enter unmapped corridors with 10-20 % of the
+  // beams on known walls; falling back to the odometry there scattered the particles' headings
+  // by 0.3-0.6 rad, and the maps kept the error (docs/benchmarks/slam.md).
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  hal::LaserScan scan = f.scan_at(truth, t);
+  // Five beams of six end halfway: in free space, where the map has no wall to pair with.
+  for (std::size_t i = 0; i < scan.beam_count; ++i) {
+    if (i % 6 != 0) scan.ranges[i] *= 0.5f;
+  }
+  core::ScanMatcher matcher;
+  matcher.prepare(scan, {}, 0.05);
+  const core::Pose2 start{truth.x + 0.06, truth.y - 0.04, truth.theta + 0.05};
+  core::MatchResult r;
+  std::uint32_t evals = 0;
+  const core::Pose2 found = matcher.optimize(f.map, start, 0.2, r, evals);
+  INFO("matched " << r.matched << " of " << r.used << "; off by " << std::hypot(found.x - truth.x, found.y - truth.y)
+                  << " m, " << found.theta - truth.theta << " rad");
+  core::ScanMatcherParams old_threshold;
+  old_threshold.min_matched_fraction = 0.25;
+  REQUIRE(core::ScanMatcher(old_threshold).failed(r));  // the regime the old threshold gave up on
+  CHECK_FALSE(matcher.failed(r));
+  CHECK(std::hypot(found.x - truth.x, found.y - truth.y) < 0.03);
+  CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.01);
+}
+
 TEST_CASE("scan matcher: the alignment never moves the pose beyond its bounds", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
