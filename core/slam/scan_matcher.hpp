@@ -84,12 +84,12 @@ struct ScanMatcherParams {
   double peak_ratio = 0.8;
   int peak_separation = 5;
   // The match fails (no information in the scan, thesis 6.5.4) when fewer than this share of
-  // the used beams found a partner in the map. 0.25 until this session: on MIT Killian (a scan
-  // every 1.1 m) scans entering unmapped corridors match 13 % of their beams with the right
-  // heading, and the odometry fallback scattered the particles' headings instead (30 particles,
-  // four seeds under the perturbation benchmark: 1.39 m mean error against 4.83 m; ACES seed 3
-  // 0.25 m against 1.49 m; Intel, FR079 and the simulator's runs unchanged; 0.05 scores like 0.10).
-  // GMapping falls back only on a zero score (minimumScore 0).
+  // the used beams found a partner in the map. Low, because on sparse logs (MIT Killian: a scan
+  // every 1.1 m) a scan entering an unmapped corridor pairs 12-14 % of its beams and still has
+  // the right heading, while the odometry fallback scatters the particles' headings and the
+  // maps keep the error. With 0.25 instead: Killian 4.83 m mean over four seeds against 1.39 m,
+  // ACES seed 3 1.49 m against 0.25 m; Intel, FR079 and the simulator are unchanged; 0.05 scores
+  // like 0.10 (docs/benchmarks/slam.md). GMapping falls back only on a zero score.
   double min_matched_fraction = 0.10;
   // Window cache: cells of margin around each beam's kernel window at the anchor pose. A beam
   // whose endpoint cell moved at most this far from the anchor's is scored from the cache.
