@@ -44,6 +44,9 @@ Frame frame_of(const GridGeometry& g, const Pose2& pose) {
 
 // The mean endpoint of cell (x, y) in cells, and its squared distance (cells^2) from the endpoint
 // (gx, gy): the expressions both the direct and the cached path use, so they agree to the bit.
+// The mean is (256 x + 128 + mean_x) / 256: 22 significant bits inside the largest map, so the
+// window cache can keep it as a float without rounding.
+static_assert(config::kMaxMapCellsPerAxis <= (1 << 15), "cell means must stay exact in float");
 inline void mean_of(int x, int y, std::int8_t mean_x, std::int8_t mean_y, double& mx, double& my) {
   mx = static_cast<double>(x) + 0.5 + static_cast<double>(mean_x) * kInv256;
   my = static_cast<double>(y) + 0.5 + static_cast<double>(mean_y) * kInv256;
@@ -247,9 +250,9 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
         const int x = std::countr_zero(row);
         row &= row - 1;
         const SlamCell c = reader.at(x0 + x, y0 + y);
-        const int bit = y * kBoardSide + x;
-        w.mean[static_cast<std::size_t>(2 * bit)] = c.mean_x;
-        w.mean[static_cast<std::size_t>(2 * bit + 1)] = c.mean_y;
+        double mx = 0.0, my = 0.0;
+        mean_of(x0 + x, y0 + y, c.mean_x, c.mean_y, mx, my);
+        w.mean[static_cast<std::size_t>(y * kBoardSide + x)] = {static_cast<float>(mx), static_cast<float>(my)};
       }
     }
   }
@@ -284,13 +287,11 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
       const std::uint64_t free_behind = back >= 0 ? ~(w->full >> back) : ~(w->full << -back);
       std::uint64_t candidates = w->full & free_behind &
                                  window_masks_[static_cast<std::size_t>((ddy + m) * (2 * m + 1) + ddx + m)];
-      const int base_x = w->x - k - m - 1, base_y = w->y - k - m - 1;
       while (candidates != 0) {
         const int bit = std::countr_zero(candidates);
         candidates &= candidates - 1;
-        double mx = 0.0, my = 0.0;
-        mean_of(base_x + (bit & (kBoardSide - 1)), base_y + bit / kBoardSide, w->mean[static_cast<std::size_t>(2 * bit)],
-                w->mean[static_cast<std::size_t>(2 * bit + 1)], mx, my);
+        const std::array<float, 2>& mean = w->mean[static_cast<std::size_t>(bit)];
+        const double mx = mean[0], my = mean[1];
         const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
         if (d2 < best) {
           best = d2;

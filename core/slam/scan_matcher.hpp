@@ -179,11 +179,15 @@ class ScanMatcher {
   // With the bitboard, the candidates of an evaluated endpoint (full, inside its window, free
   // behind) are a few AND and shift operations, and only those are visited.
   static constexpr int kBoardSide = 8;
+  // Bits a block can use: it is at most kBoardSide - 1 cells wide and high.
+  static constexpr int kBoardCells = (kBoardSide - 1) * kBoardSide;
   struct Window {
     std::int32_t x = 0, y = 0;  // anchor endpoint cell
     std::uint64_t full = 0;
     bool cached = false;
-    std::array<std::int8_t, 2 * kBoardSide * kBoardSide> mean{};  // (mean_x, mean_y) per bit
+    // (x, y) of each full cell's mean endpoint in cells, per bit: computed once at the anchor
+    // rather than from the cell's byte offsets at every evaluation (float holds it exactly).
+    std::array<std::array<float, 2>, kBoardCells> mean{};
   };
   // Cells around a block centre that lie in the kernel window, per offset of the evaluated
   // endpoint cell from the anchor's: window_masks_[(ddy + margin) * (2 margin + 1) + ddx + margin].
