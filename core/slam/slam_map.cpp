@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace core {
 namespace {
@@ -29,51 +30,83 @@ void SlamMap::record_hit(SlamCell& cell, CellIndex c, double x, double y) const 
 }
 
 std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_pose, const BeamModelParams& beams) {
-  // The cells of for_each_beam_cell(), written through one patch pointer while consecutive cells
-  // stay in a patch instead of resolving every cell through the table and the copy-on-write
-  // check: this is every particle's per-update cost, about 15000 cells. A writable patch stays
-  // this map's for the rest of the scan (nothing else writes it), so its pointer stays valid; a
-  // refused patch is asked again at the next cell.
-  std::size_t refused = 0;
+  // Every particle's per-update cost: about 15000 cells. The cells are those for_each_beam_cell()
+  // visits (trace_ray's traversal, same arithmetic, tested), walked inside one patch by local
+  // coordinates: the patch is resolved (the table and the copy-on-write check) and the map's
+  // bounds tested only when the walk leaves it; the generic traversal keeps its state on the
+  // stack and tests the bounds and the patch at every cell. A writable patch stays this map's
+  // for the rest of the scan (nothing else writes it); a refused one is asked again at the next
+  // cell, and each refusal is counted.
   constexpr int kMask = config::kPatchSide - 1;
-  int patch_x = -1, patch_y = -1;
-  SlamPatchMap::WritablePatch patch{};  // the writable patch of (patch_x, patch_y)
-  // The cell c in the writable patch, or nullptr when refused. (Forced inline: GCC kept it a call
-  // per cell, 5 % of a replay.)
-  const auto writable = [&](CellIndex c) __attribute__((always_inline)) -> SlamCell* {
-    if ((c.x >> config::kPatchSideLog2) != patch_x || (c.y >> config::kPatchSideLog2) != patch_y) {
-      patch = map_.mutable_patch(c);
-      if (patch.cells == nullptr) {
-        ++refused;
-        patch_x = patch_y = -1;
-        return nullptr;
-      }
-      patch_x = c.x >> config::kPatchSideLog2;
-      patch_y = c.y >> config::kPatchSideLog2;
-    }
-    return &patch.cells[(c.y & kMask) * config::kPatchSide + (c.x & kMask)];
-  };
+  const GridGeometry& g = map_.geometry();
   const FullCellRule& rule = *rule_;
-  const auto update_bit = [&](CellIndex c, const SlamCell& s) {
-    std::uint32_t& row = patch.summary->rows[static_cast<std::size_t>(c.y & kMask)];
-    const int x = c.x & kMask;
-    row = (row & ~(std::uint32_t{1} << x)) | (static_cast<std::uint32_t>(rule.full(s)) << x);
-  };
-  for_each_beam_cell(
-      scan, robot_pose, map_.geometry(), beams,
-      [&](CellIndex c) {
-        if (SlamCell* s = writable(c)) {
-          halve_if_full(*s);
-          ++s->visits;
-          update_bit(c, *s);
+  std::size_t refused = 0;
+  const Pose2 sensor = compose(robot_pose, beams.laser_mount);
+  const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    double ex = 0.0, ey = 0.0;
+    bool hit = false;
+    if (!beam_segment(scan, i, sensor, beams, ex, ey, hit)) continue;
+    // trace_ray() from the sensor to (ex, ey), written out.
+    if (!std::isfinite(sensor.x) || !std::isfinite(sensor.y) || !std::isfinite(ex) || !std::isfinite(ey)) continue;
+    const double gx0 = (sensor.x - g.origin_x) / g.resolution;
+    const double gy0 = (sensor.y - g.origin_y) / g.resolution;
+    const double gx1 = (ex - g.origin_x) / g.resolution;
+    const double gy1 = (ey - g.origin_y) / g.resolution;
+    CellIndex c{GridGeometry::to_index(gx0), GridGeometry::to_index(gy0)};
+    const CellIndex end{GridGeometry::to_index(gx1), GridGeometry::to_index(gy1)};
+    if (!g.contains(c)) continue;
+    const double dx = gx1 - gx0;
+    const double dy = gy1 - gy0;
+    const int step_x = dx > 0 ? 1 : -1;
+    const int step_y = dy > 0 ? 1 : -1;
+    constexpr double kInf = 1e300;
+    const double t_delta_x = dx != 0 ? std::abs(1.0 / dx) : kInf;
+    const double t_delta_y = dy != 0 ? std::abs(1.0 / dy) : kInf;
+    double t_max_x = dx != 0 ? ((dx > 0 ? (c.x + 1 - gx0) : (gx0 - c.x)) * t_delta_x) : kInf;
+    double t_max_y = dy != 0 ? ((dy > 0 ? (c.y + 1 - gy0) : (gy0 - c.y)) * t_delta_y) : kInf;
+    const long steps = std::labs(static_cast<long>(end.x) - c.x) + std::labs(static_cast<long>(end.y) - c.y);
+
+    SlamCell* cells = nullptr;     // the writable patch holding c, or nullptr (refused or not asked)
+    std::uint32_t* rows = nullptr;  // its full-cell bits
+    int lx = c.x & kMask, ly = c.y & kMask;
+    for (long k = 0; k <= steps; ++k) {
+      if (cells == nullptr) {
+        const SlamPatchMap::WritablePatch patch = map_.mutable_patch(c);
+        cells = patch.cells;
+        rows = patch.cells != nullptr ? patch.summary->rows.data() : nullptr;
+        refused += patch.cells == nullptr ? 1 : 0;
+      }
+      const bool at_end = c == end;
+      if (cells != nullptr) {
+        SlamCell& s = cells[ly * config::kPatchSide + lx];
+        if (at_end && hit) {
+          record_hit(s, c, ex, ey);
+        } else {
+          halve_if_full(s);
+          ++s.visits;
         }
-      },
-      [&](CellIndex c, double x, double y) {
-        if (SlamCell* s = writable(c)) {
-          record_hit(*s, c, x, y);
-          update_bit(c, *s);
-        }
-      });
+        std::uint32_t& row = rows[ly];
+        row = (row & ~(std::uint32_t{1} << lx)) | (static_cast<std::uint32_t>(rule.full(s)) << lx);
+      }
+      if (at_end) break;
+      if (t_max_x < t_max_y) {
+        c.x += step_x;
+        lx += step_x;
+        t_max_x += t_delta_x;
+      } else {
+        c.y += step_y;
+        ly += step_y;
+        t_max_y += t_delta_y;
+      }
+      if (((lx | ly) & ~kMask) != 0) {  // left the patch
+        if (!g.contains(c)) break;
+        lx &= kMask;
+        ly &= kMask;
+        cells = nullptr;
+      }
+    }
+  }
   return refused;
 }
 
