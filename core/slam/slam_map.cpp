@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 namespace core {
 namespace {
@@ -47,30 +46,16 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
     double ex = 0.0, ey = 0.0;
     bool hit = false;
     if (!beam_segment(scan, i, sensor, beams, ex, ey, hit)) continue;
-    // trace_ray() from the sensor to (ex, ey), written out.
-    if (!std::isfinite(sensor.x) || !std::isfinite(sensor.y) || !std::isfinite(ex) || !std::isfinite(ey)) continue;
-    const double gx0 = (sensor.x - g.origin_x) / g.resolution;
-    const double gy0 = (sensor.y - g.origin_y) / g.resolution;
-    const double gx1 = (ex - g.origin_x) / g.resolution;
-    const double gy1 = (ey - g.origin_y) / g.resolution;
-    CellIndex c{GridGeometry::to_index(gx0), GridGeometry::to_index(gy0)};
-    const CellIndex end{GridGeometry::to_index(gx1), GridGeometry::to_index(gy1)};
-    if (!g.contains(c)) continue;
-    const double dx = gx1 - gx0;
-    const double dy = gy1 - gy0;
-    const int step_x = dx > 0 ? 1 : -1;
-    const int step_y = dy > 0 ? 1 : -1;
-    constexpr double kInf = 1e300;
-    const double t_delta_x = dx != 0 ? std::abs(1.0 / dx) : kInf;
-    const double t_delta_y = dy != 0 ? std::abs(1.0 / dy) : kInf;
-    double t_max_x = dx != 0 ? ((dx > 0 ? (c.x + 1 - gx0) : (gx0 - c.x)) * t_delta_x) : kInf;
-    double t_max_y = dy != 0 ? ((dy > 0 ? (c.y + 1 - gy0) : (gy0 - c.y)) * t_delta_y) : kInf;
-    const long steps = std::labs(static_cast<long>(end.x) - c.x) + std::labs(static_cast<long>(end.y) - c.y);
+    // trace_ray() from the sensor to (ex, ey), its loop written out below.
+    RayWalk w;
+    if (!start_ray(g, sensor.x, sensor.y, ex, ey, w)) continue;
+    CellIndex& c = w.cell;
+    const CellIndex end = w.end;
 
     SlamCell* cells = nullptr;     // the writable patch holding c, or nullptr (refused or not asked)
     std::uint32_t* rows = nullptr;  // its full-cell bits
     int lx = c.x & kMask, ly = c.y & kMask;
-    for (long k = 0; k <= steps; ++k) {
+    for (long k = 0; k <= w.steps; ++k) {
       if (cells == nullptr) {
         const SlamPatchMap::WritablePatch patch = map_.mutable_patch(c);
         cells = patch.cells;
@@ -90,14 +75,14 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
         row = (row & ~(std::uint32_t{1} << lx)) | (static_cast<std::uint32_t>(rule.full(s)) << lx);
       }
       if (at_end) break;
-      if (t_max_x < t_max_y) {
-        c.x += step_x;
-        lx += step_x;
-        t_max_x += t_delta_x;
+      if (w.t_max_x < w.t_max_y) {
+        c.x += w.step_x;
+        lx += w.step_x;
+        w.t_max_x += w.t_delta_x;
       } else {
-        c.y += step_y;
-        ly += step_y;
-        t_max_y += t_delta_y;
+        c.y += w.step_y;
+        ly += w.step_y;
+        w.t_max_y += w.t_delta_y;
       }
       if (((lx | ly) & ~kMask) != 0) {  // left the patch
         if (!g.contains(c)) break;
