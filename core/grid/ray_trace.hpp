@@ -47,6 +47,22 @@ __attribute__((always_inline)) inline bool start_ray(const GridGeometry& g, doub
   return true;
 }
 
+// Moves the walk into the next cell, across the nearer cell boundary, and returns the t at which
+// the ray enters it; `along_x` tells whether x changed (else y did). Forced inline like start_ray.
+__attribute__((always_inline)) inline double step_ray(RayWalk& w, bool& along_x) {
+  along_x = w.t_max_x < w.t_max_y;
+  if (along_x) {
+    w.cell.x += w.step_x;
+    const double t = w.t_max_x;
+    w.t_max_x += w.t_delta_x;
+    return t;
+  }
+  w.cell.y += w.step_y;
+  const double t = w.t_max_y;
+  w.t_max_y += w.t_delta_y;
+  return t;
+}
+
 // Calls visit(CellIndex cell, double t_enter) for each cell the segment (x0,y0)-(x1,y1) passes
 // through, in order, starting with the cell of (x0,y0) and ending with the cell of (x1,y1).
 // t_enter in [0,1] is the fraction of the segment at which the ray enters the cell (0 for the
@@ -61,15 +77,8 @@ bool trace_ray(const GridGeometry& g, double x0, double y0, double x1, double y1
   for (long i = 0; i <= w.steps; ++i) {
     if (!visit(c, t_enter)) return false;
     if (c == w.end) return true;
-    if (w.t_max_x < w.t_max_y) {
-      t_enter = w.t_max_x;
-      c.x += w.step_x;
-      w.t_max_x += w.t_delta_x;
-    } else {
-      t_enter = w.t_max_y;
-      c.y += w.step_y;
-      w.t_max_y += w.t_delta_y;
-    }
+    bool along_x = false;
+    t_enter = step_ray(w, along_x);
     if (t_enter > 1.0) t_enter = 1.0;
     if (!g.contains(c)) return false;
   }

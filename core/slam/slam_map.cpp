@@ -46,7 +46,8 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
     double ex = 0.0, ey = 0.0;
     bool hit = false;
     if (!beam_segment(scan, i, sensor, beams, ex, ey, hit)) continue;
-    // trace_ray() from the sensor to (ex, ey), its loop written out below.
+    // trace_ray() from the sensor to (ex, ey): the same walk (start_ray, step_ray), with the patch
+    // resolved only where the walk leaves it.
     RayWalk w;
     if (!start_ray(g, sensor.x, sensor.y, ex, ey, w)) continue;
     CellIndex& c = w.cell;
@@ -75,14 +76,12 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
         row = (row & ~(std::uint32_t{1} << lx)) | (static_cast<std::uint32_t>(rule.full(s)) << lx);
       }
       if (at_end) break;
-      if (w.t_max_x < w.t_max_y) {
-        c.x += w.step_x;
+      bool along_x = false;
+      (void)step_ray(w, along_x);
+      if (along_x) {
         lx += w.step_x;
-        w.t_max_x += w.t_delta_x;
       } else {
-        c.y += w.step_y;
         ly += w.step_y;
-        w.t_max_y += w.t_delta_y;
       }
       if (((lx | ly) & ~kMask) != 0) {  // left the patch
         if (!g.contains(c)) break;
