@@ -22,6 +22,7 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
       std::lround(p.sample_range_theta / p.sample_step_theta) > config::kMaxProposalStepsPerSide) {
     return Status::kInvalidArgument;
   }
+  if (!(p.observation_gain >= 1e-3 && p.observation_gain <= 1e6)) return Status::kInvalidArgument;
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
     return Status::kInvalidArgument;
   }
@@ -115,7 +116,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     ++stats_.refused_updates;
     return UpdateResult::kRefused;
   }
-  const double scale = params_.log_weight_scale > 0.0 ? params_.log_weight_scale : 1.0 / static_cast<double>(n);
+  const double scale = 1.0 / (params_.observation_gain * static_cast<double>(n));
   for (std::size_t i = 0; i < n; ++i) {
     Particle& p = current_[i];
     p.pose = new_poses_[i];

@@ -55,10 +55,13 @@ struct RbpfParams {
   double sample_step_xy = 0.01;
   double sample_range_theta = 0.005;
   double sample_step_theta = 0.005;
-  // Scale of the log observation likelihood in the weights. Beams are not independent, so the
-  // raw product is far too peaked; GMapping divides by the particle count (normalize()); 0 here
-  // means "1 / particles", as GMapping does.
-  double log_weight_scale = 0.0;
+  // The weights take the log observation likelihood divided by observation_gain * particles,
+  // as GMapping's normalize() does (gain 1 / (obsSigmaGain N)). Beams are not independent, so
+  // the raw product is far too peaked. GMapping's default `ogain` is 3; with 1 (ours until the
+  // eighth session) resampling came 1.6 times as often, and on Intel one seed in ten lost the
+  // hypothesis that closes the first loop (seed 2: 0.143 m; with 3, twenty seeds 0.064-0.068 m,
+  // docs/benchmarks/slam.md "Observation gain").
+  double observation_gain = 3.0;
   Pose2 start{};                       // map-frame pose of the first scan
   std::uint64_t seed = 1;
   GridGeometry map_geometry{};

@@ -84,6 +84,10 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_double(value, o.usable_range) || o.usable_range <= 0.0 || o.usable_range > 1000.0) {
       return bad("expected metres in (0, 1000]");
     }
+  } else if (name == "observation-gain") {
+    if (!parse_double(value, o.observation_gain) || !(o.observation_gain >= 0.001) || o.observation_gain > 1e6) {
+      return bad("expected a gain in [0.001, 1e6]");
+    }
   } else if (name == "map-size") {
     double m = 0.0;
     if (!parse_double(value, m) || m <= 0.0) return bad("expected the map's side in metres, > 0");
@@ -336,6 +340,9 @@ Run:
   --particles N            particles for SLAM (default 30; at most the compile-time capacity)
   --usable-range M         beams longer than M metres are used only to clear free space, neither
                            matched nor marked as obstacles (default 30; GMapping's maxUrange)
+  --observation-gain G     SLAM: the weights take the log-likelihood divided by G times the
+                           particle count (default 3, GMapping's ogain; 1 weighs a scan 3 times
+                           as strongly and resamples more often)
   --map-size M             side in metres of the square map (--hal replay, --hal linux without
                            --world; default 102.4), rounded up to whole 1.6 m patches; at most
                            409.6 for SLAM (each particle reserves 8 bytes per patch of it) and

@@ -30,9 +30,10 @@ struct FilterRig {
   core::Rng noise{5};
 
   explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5,
-                     bool match_gated = true) {
+                     bool match_gated = true, double observation_gain = 3.0) {
     core::RbpfParams p;
     p.match_gated_scans = match_gated;
+    p.observation_gain = observation_gain;
     p.particles = particles;
     p.resample_threshold = resample_threshold;
     p.start = {2.0, 7.5, 0.0};
@@ -74,6 +75,31 @@ TEST_CASE("rbpf: weights are normalised and N_eff lies in [1, N]", "[rbpf]") {
   CHECK(rig.filter->stats().last_neff >= 1.0);
   CHECK(rig.filter->stats().last_neff <= 16.0 + 1e-9);
   CHECK(rig.filter->stats().updates == 11);
+}
+
+TEST_CASE("rbpf: the observation gain divides the log weights", "[rbpf]") {
+  // Without resampling the draws are the same whatever the gain, so the weights of gain 3 are
+  // those of gain 1 to the power 1/3 (GMapping's ogain, thesis eq. 6.21 tempered).
+  FilterRig sharp(8, 4096, 0.0, true, 1.0), soft(8, 4096, 0.0, true, 3.0);
+  for (int i = 0; i < 8; ++i) {
+    sharp.step(i);
+    soft.step(i);
+  }
+  REQUIRE(sharp.filter->stats().resamplings == 0);
+  const auto ws = sharp.filter->normalized_weights(), wt = soft.filter->normalized_weights();
+  bool differ = false;
+  for (std::size_t i = 1; i < 8; ++i) {
+    CHECK(soft.filter->pose(i).x == sharp.filter->pose(i).x);
+    const double log_sharp = std::log(ws[i] / ws[0]);
+    CHECK(std::log(wt[i] / wt[0]) == Approx(log_sharp / 3.0).margin(1e-9));
+    differ = differ || std::abs(log_sharp) > 0.1;
+  }
+  CHECK(differ);  // the scans did tell the particles apart
+  CHECK(soft.filter->stats().last_neff > sharp.filter->stats().last_neff);
+  core::RbpfParams bad;
+  bad.observation_gain = 0.0;
+  core::Rbpf other;
+  CHECK(other.init(sharp.arena, bad) == core::Status::kInvalidArgument);
 }
 
 TEST_CASE("rbpf: scan matching corrects biased odometry on synthetic scans", "[rbpf]") {

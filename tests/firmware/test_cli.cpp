@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range", "--map-size", "--map-centre"}) {
+                           "--scan-times", "--usable-range", "--observation-gain", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -53,6 +53,8 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--hal replay", "needs --log"},
       {"--hal replay --log /nonexistent.clf", "nonexistent.clf"},
       {"--usable-range 0", "--usable-range"},
+      {"--observation-gain 0", "--observation-gain: expected a gain"},
+      {"--observation-gain nan", "--observation-gain: expected a gain"},
       {"--hal replay --log x.clf --map-size -5", "--map-size: expected the map's side in metres, > 0"},
       {"--hal replay --log x.clf --map-size 0", "--map-size: expected"},
       {"--hal replay --log x.clf --map-size nan", "--map-size: expected"},
