@@ -64,6 +64,8 @@ def main():
     ap.add_argument("--killian-particles", default="30,80")
     ap.add_argument("--alpha", help="odometry noise of perturb_log (default: perturb_log's)")
     ap.add_argument("--cpu", default="0", help="core the SLAM runs are pinned to with taskset (default 0)")
+    ap.add_argument("--first-seed", type=int, default=1, help="seeds run from here (default 1), --seeds of them")
+    ap.add_argument("--extra", default="", help="more onboard flags for every run, e.g. '--observation-gain 1'")
     args = ap.parse_args()
     onboard = os.path.join(args.build, "firmware/onboard")
     perturb = os.path.join(args.build, "tools/eval/perturb_log")
@@ -80,7 +82,7 @@ def main():
     summary = {}
     for name in args.datasets.split(","):
         counts = args.killian_particles if name == "killian" else args.particles
-        for seed in range(1, args.seeds + 1):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             noisy = os.path.join(tmp, f"{name}-{seed}.log.gz")
             rel = os.path.join(tmp, f"{name}-{seed}.relations")
             odo = os.path.join(tmp, f"{name}-{seed}-odometry.txt")
@@ -92,7 +94,8 @@ def main():
             for n in [int(x) for x in counts.split(",")]:
                 out = os.path.join(tmp, f"{name}-{seed}-{n}")
                 run(pin + [onboard, "--hal", "replay", "--log", noisy, "--mode", "slam", "--particles", str(n),
-                           "--seed", str(seed), "--no-progress", "--out", out] + MAP_EXTENT.get(name, []))
+                           "--seed", str(seed), "--no-progress", "--out", out] + MAP_EXTENT.get(name, [])
+                + args.extra.split())
                 s = json.load(open(os.path.join(out, "summary.json")))
                 est = next(t for t in s["tasks"] if t["name"] == "estimate")
                 r = score(args.build, os.path.join(out, "trajectory.txt"), rel)

@@ -357,9 +357,10 @@ std::size_t Rbpf::best_particle() const {
 }
 
 Pose2 Rbpf::current_pose(const Pose2& odometry) const {
-  const Particle& p = current_[best_particle()];
   if (!started_) return params_.start;
-  return compose(p.pose, relative(last_odometry_, odometry));
+  // After a matched gated scan, from the matched pose (the one the gated log holds), not from
+  // the odometry since the update.
+  return compose(current_[best_particle()].pose, motion_since_update(odometry));
 }
 
 }  // namespace core

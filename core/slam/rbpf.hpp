@@ -115,7 +115,8 @@ class Rbpf {
   // One scan with the odometry pose measured at its time.
   UpdateResult update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp);
 
-  // The best particle's pose at its last update, moved by the odometry since.
+  // The best particle's pose at its last update, moved by the matched gated scan since (if any)
+  // and the odometry after it.
   Pose2 current_pose(const Pose2& odometry) const;
   std::size_t best_particle() const;
   const SlamMap& map(std::size_t particle) const { return current_[particle].map; }

@@ -215,6 +215,10 @@ TEST_CASE("rbpf: a gated scan is matched; its heading error does not reach the l
     REQUIRE(rig.filter->gated_scans().size() == 1);
     const double logged_turn = rig.filter->gated_scans()[0].motion_theta;
     INFO("matching " << match << ": logged turn " << logged_turn);
+    // The current estimate (what the coverage map and the controller use) is the logged one.
+    const core::Pose2 now = rig.filter->current_pose(core::compose(last_odom, odom_move));
+    const core::Pose2 at_update = rig.filter->pose(rig.filter->best_particle());
+    CHECK(std::abs(core::normalize_angle(now.theta - at_update.theta - logged_turn)) < 1e-5);
     if (match) {
       CHECK(rig.filter->stats().gated_matches == 1);
       CHECK(std::abs(logged_turn - 0.85) < 0.03);
