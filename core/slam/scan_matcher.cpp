@@ -42,6 +42,24 @@ Frame frame_of(const GridGeometry& g, const Pose2& pose) {
   return {(pose.x - g.origin_x) * inv_res, (pose.y - g.origin_y) * inv_res, std::cos(pose.theta), std::sin(pose.theta)};
 }
 
+// A beam's endpoint (gx, gy) at a pose, in cells, its cell (hx, hy) and the offset (ox, oy) of
+// the cell of its point one cell back: the expressions every evaluation uses.
+struct BeamCells {
+  double gx, gy;
+  int hx, hy, ox, oy;
+};
+template <class B>
+inline BeamCells beam_cells(const Frame& f, const B& b) {
+  BeamCells e;
+  e.gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
+  e.gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
+  e.hx = floor_int(e.gx);
+  e.hy = floor_int(e.gy);
+  e.ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - e.hx;
+  e.oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - e.hy;
+  return e;
+}
+
 // The mean endpoint of cell (x, y) in cells, and its squared distance (cells^2) from the endpoint
 // (gx, gy): the expressions both the direct and the cached path use, so they agree to the bit.
 // The mean is (256 x + 128 + mean_x) / 256: 22 significant bits inside the largest map, so the
@@ -102,39 +120,46 @@ struct Reader {
   }
 };
 
-// The nearest full cell mean to the endpoint (gx, gy) among the cells of `candidates` (bits from
-// column x0 of row y), each read once; updates best / best_x / best_y.
-inline void nearest_mean(const Reader& reader, int x0, int y, std::uint32_t candidates, double gx, double gy,
-                         double& best, double& best_x, double& best_y) {
-  while (candidates != 0) {
-    const int x = x0 + std::countr_zero(candidates);
-    candidates &= candidates - 1;
-    const SlamCell cell = reader.at(x, y);
-    double mx = 0.0, my = 0.0;
-    mean_of(x, y, cell.mean_x, cell.mean_y, mx, my);
-    const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
-    if (d2 < best) {
-      best = d2;
-      best_x = mx;
-      best_y = my;
-    }
-  }
-}
-
-// One beam scored by reading the map: the smallest d^2 (cells^2) over the kernel window around
-// endpoint cell (hx, hy), whose "one cell back" neighbour is (ox, oy) away; kNoMatch if none.
-// Candidates are visited row by row, left to right, on both paths (the same minimum on ties).
-inline double direct_beam(Reader& reader, int k, int hx, int hy, int ox, int oy, double gx, double gy,
-                          double& best_x, double& best_y) {
-  double best = kNoMatch;
-  if (!reader.focus(hx, hy, k + 1)) return best;
+// The endpoint kernel's candidates around endpoint cell (hx, hy), whose "one cell back" neighbour
+// is (ox, oy) away: the full cells of the kernel window whose neighbour is not full, each read
+// once, as visit(mean_x, mean_y) in cells, row by row and left to right (the cached path's order
+// too, so every path takes the same minimum on ties).
+template <class Visit>
+inline void for_each_candidate(Reader& reader, int k, int hx, int hy, int ox, int oy, Visit&& visit) {
+  if (!reader.focus(hx, hy, k + 1)) return;
   const int side = 2 * k + 1;
   for (int y = hy - k; y <= hy + k; ++y) {
     const std::uint32_t full = reader.full_bits(hx - k, y, side);
     if (full == 0) continue;
-    const std::uint32_t candidates = full & ~reader.full_bits(hx - k + ox, y + oy, side);
-    nearest_mean(reader, hx - k, y, candidates, gx, gy, best, best_x, best_y);
+    std::uint32_t candidates = full & ~reader.full_bits(hx - k + ox, y + oy, side);
+    while (candidates != 0) {
+      const int x = hx - k + std::countr_zero(candidates);
+      candidates &= candidates - 1;
+      const SlamCell cell = reader.at(x, y);
+      double mx = 0.0, my = 0.0;
+      mean_of(x, y, cell.mean_x, cell.mean_y, mx, my);
+      visit(mx, my);
+    }
   }
+}
+
+// best / best_x / best_y become the candidate mean (mx, my) if it is nearer to (gx, gy) than best.
+inline void take_nearer(double gx, double gy, double mx, double my, double& best, double& best_x, double& best_y) {
+  const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+  if (d2 < best) {
+    best = d2;
+    best_x = mx;
+    best_y = my;
+  }
+}
+
+// One beam scored by reading the map: the smallest d^2 (cells^2) over its candidates; kNoMatch
+// if none.
+inline double direct_beam(Reader& reader, int k, int hx, int hy, int ox, int oy, double gx, double gy,
+                          double& best_x, double& best_y) {
+  double best = kNoMatch;
+  for_each_candidate(reader, k, hx, hy, ox, oy,
+                     [&](double mx, double my) { take_nearer(gx, gy, mx, my, best, best_x, best_y); });
   return best;
 }
 
@@ -272,11 +297,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
       sink.beam(b, kNoMatch, 0.0, 0.0, /*direct=*/true);
       continue;
     }
-    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
-    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
-    const int hx = floor_int(gx), hy = floor_int(gy);
-    const int ox = floor_int(f.px + f.c * b.free_x - f.s * b.free_y) - hx;
-    const int oy = floor_int(f.py + f.s * b.free_x + f.c * b.free_y) - hy;
+    const auto [gx, gy, hx, hy, ox, oy] = beam_cells(f, b);
     double best = kNoMatch, best_x = 0.0, best_y = 0.0;
     const Window* w = use_cache ? &windows_[i] : nullptr;
     if (w != nullptr && w->cached && std::abs(hx - w->x) <= m && std::abs(hy - w->y) <= m) {
@@ -291,13 +312,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
         const int bit = std::countr_zero(candidates);
         candidates &= candidates - 1;
         const std::array<float, 2>& mean = w->mean[static_cast<std::size_t>(bit)];
-        const double mx = mean[0], my = mean[1];
-        const double d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
-        if (d2 < best) {
-          best = d2;
-          best_x = mx;
-          best_y = my;
-        }
+        take_nearer(gx, gy, mean[0], mean[1], best, best_x, best_y);
       }
       sink.beam(b, best, best_x, best_y, /*direct=*/false);
     } else {
@@ -506,6 +521,54 @@ int ScanMatcher::heading_peaks(const double* scores, int steps, int best_k, int*
   return count;
 }
 
+void ScanMatcher::heading_scores(const SlamMap& map, const Pose2& start, int steps, double* scores) {
+  steps = std::clamp(steps, 0, kMaxHeadingSteps);
+  const std::size_t stride = static_cast<std::size_t>(p_.rotation_search_stride < 1 ? 1 : p_.rotation_search_stride);
+  const std::size_t n = static_cast<std::size_t>(2 * steps + 1);
+  const GridGeometry& g = map.geometry();
+  const BeamScorer<MatchTerms::kScore> scorer{g.resolution * g.resolution, 1.0 / p_.sigma, 1.0 / p_.likelihood_sigma,
+                                              p_.null_likelihood};
+  // frame_of() of each heading: the start's position, the heading's cosine and sine.
+  const Frame at = frame_of(g, start);
+  for (int k = -steps; k <= steps; ++k) {
+    const double theta = k == 0 ? start.theta : normalize_angle(start.theta + k * p_.rotation_search_step);
+    const std::size_t j = static_cast<std::size_t>(steps + k);
+    heading_turns_[j] = {std::cos(theta), std::sin(theta)};
+    heading_results_[j] = MatchResult{};
+  }
+  if (!is_far(at)) {
+    const int kernel = p_.kernel;
+    Reader reader{map.patches()};
+    for (std::size_t i = 0; i < count_; i += stride) {
+      const Beam& b = beams_[i];
+      // The beam at every heading in turn: a near beam's endpoint stays in its cell for several
+      // headings, and then its candidates, read once, serve them all.
+      std::size_t found = 0;
+      bool read = false;
+      int read_at[4] = {0, 0, 0, 0};  // the endpoint cell and the back offset they were read for
+      for (std::size_t j = 0; j < n; ++j) {
+        const BeamCells e = beam_cells(Frame{at.px, at.py, heading_turns_[j][0], heading_turns_[j][1]}, b);
+        if (!read || e.hx != read_at[0] || e.hy != read_at[1] || e.ox != read_at[2] || e.oy != read_at[3]) {
+          found = 0;
+          for_each_candidate(reader, kernel, e.hx, e.hy, e.ox, e.oy,
+                             [&](double mx, double my) { candidate_means_[found++] = {mx, my}; });
+          read = true;
+          read_at[0] = e.hx;
+          read_at[1] = e.hy;
+          read_at[2] = e.ox;
+          read_at[3] = e.oy;
+        }
+        double best = kNoMatch, best_x = 0.0, best_y = 0.0;
+        for (std::size_t q = 0; q < found; ++q) {
+          take_nearer(e.gx, e.gy, candidate_means_[q][0], candidate_means_[q][1], best, best_x, best_y);
+        }
+        scorer.add(heading_results_[j], best);
+      }
+    }
+  }
+  for (std::size_t j = 0; j < n; ++j) scores[j] = heading_results_[j].score;
+}
+
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                             std::uint32_t& evaluations) {
   evaluations = 0;
@@ -516,18 +579,15 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
   int peaks[kMaxHeadingPeaks] = {0};
   int count = 1;
   if (rotation_range > 0.0 && p_.rotation_search_step > 0.0) {
-    const std::size_t stride = static_cast<std::size_t>(p_.rotation_search_stride < 1 ? 1 : p_.rotation_search_stride);
     const int steps = static_cast<int>(std::fmin(rotation_range / p_.rotation_search_step, kMaxHeadingSteps));
-    double scores[2 * kMaxHeadingSteps + 1];  // turned(k) at scores[steps + k]
+    double scores[2 * kMaxHeadingSteps + 1];  // turned(k) at scores[steps + k] (the start itself at k = 0)
+    heading_scores(map, start, steps, scores);
+    evaluations += static_cast<std::uint32_t>(2 * steps + 1);
     int best_k = 0;
-    scores[steps] = evaluate(map, start, stride, MatchTerms::kScore).score;
-    ++evaluations;
     // Outward from the start, so that among equal scores the smallest correction wins.
     for (int k = 1; k <= steps; ++k) {
       for (const int sign : {1, -1}) {
         const int j = sign * k;
-        scores[steps + j] = evaluate(map, turned(j), stride, MatchTerms::kScore).score;
-        ++evaluations;
         if (scores[steps + j] > scores[steps + best_k]) best_k = j;
       }
     }

@@ -149,6 +149,12 @@ class ScanMatcher {
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
                  std::uint32_t& evaluations);
 
+  // The heading search's scores: scores[steps + k] = evaluate(map, start turned by k
+  // rotation_search_step, rotation_search_stride, kScore).score for |k| <= steps (at most
+  // kMaxHeadingSteps; at k = 0 the start itself), bit for bit. Each beam is taken at every
+  // heading in turn, so that a window that stays in one cell is read from the map once.
+  void heading_scores(const SlamMap& map, const Pose2& start, int steps, double* scores);
+
   // The window cache no longer serves the evaluated pose: a quarter of its beams read the map
   // directly. Re-anchoring there pays; results never depend on it.
   static bool cache_stale(const MatchResult& r) { return 4 * r.direct > r.used; }
@@ -214,6 +220,11 @@ class ScanMatcher {
   std::span<Window> windows_{};
   std::array<std::uint64_t, kMaxWindowShifts> window_masks_{};
   bool cacheable_ = false;  // kernel + cache_margin <= kMaxCacheReach
+  // heading_scores() scratch: each heading's cosine and sine and its sums, and the candidate
+  // means of one beam's window (at most (2 kernel + 1)^2).
+  std::array<std::array<double, 2>, 2 * kMaxHeadingSteps + 1> heading_turns_{};
+  std::array<MatchResult, 2 * kMaxHeadingSteps + 1> heading_results_{};
+  std::array<std::array<double, 2>, (2 * kMaxKernel + 1) * (2 * kMaxKernel + 1)> candidate_means_{};
   std::uint64_t anchors_ = 0;
   std::uint64_t second_starts_ = 0, second_wins_ = 0;
 };

@@ -367,6 +367,45 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference; the window c
   }
 }
 
+TEST_CASE("scan matcher: the heading search's scores are its evaluations, bit for bit", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  const hal::LaserScan scan = f.scan_at(truth, t);
+  core::Rng rng(9);
+  // The default search (every 4th beam, 1-degree steps), every beam, and a wider kernel.
+  for (const auto& [stride, kernel] : {std::pair{4, 1}, std::pair{1, 1}, std::pair{4, 2}}) {
+    core::ScanMatcherParams params;
+    params.rotation_search_stride = stride;
+    params.kernel = kernel;
+    core::ScanMatcher matcher(params);
+    matcher.prepare(scan, {}, 0.05);
+    for (int trial = 0; trial < 4; ++trial) {
+      const core::Pose2 start{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
+                              truth.theta + 0.5 * (2 * rng.uniform() - 1)};
+      const int steps = trial == 0 ? core::ScanMatcher::kMaxHeadingSteps : 20 + 10 * trial;
+      double scores[2 * core::ScanMatcher::kMaxHeadingSteps + 1];
+      matcher.heading_scores(f.map, start, steps, scores);
+      double best = 0.0;
+      for (int k = -steps; k <= steps; ++k) {
+        const core::Pose2 turned{start.x, start.y,
+                                 k == 0 ? start.theta
+                                        : core::normalize_angle(start.theta + k * params.rotation_search_step)};
+        INFO("stride " << stride << " kernel " << kernel << " heading step " << k);
+        REQUIRE(scores[steps + k] ==
+                matcher.evaluate(f.map, turned, static_cast<std::size_t>(stride), core::MatchTerms::kScore).score);
+        best = std::max(best, scores[steps + k]);
+      }
+      CHECK(best > 0.0);
+    }
+    // Far outside the map nothing is seen, as by evaluate().
+    double far_scores[3];
+    matcher.heading_scores(f.map, {1e12, 0.0, 0.0}, 1, far_scores);
+    CHECK(far_scores[0] == 0.0);
+    CHECK(far_scores[2] == 0.0);
+  }
+}
+
 TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal and keeps the full-cell bits", "[matcher]") {
   MatcherFixture f;
   core::SlamPatchMap reference;
