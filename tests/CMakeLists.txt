@@ -28,8 +28,10 @@ if(ONBOARD_TESTS)
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
     set(ONBOARD_HIL ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/hil_run.py --build ${PROJECT_BINARY_DIR} --check)
-    # --max-collisions 1: the simulator alone (onboard --world office --mode slam --particles 10
-    # --laser hokuyo --odometry-noise none --duration 60) touches a wall once on this tour too.
+    # --max-collisions 1: before the tour's scan check (eighth session) the simulator alone
+    # (onboard --world office --mode slam --particles 10 --laser hokuyo --odometry-noise none
+    # --duration 60) touched a wall once on this tour; now the check stops it in front of the wall
+    # (0 collisions, 93 check stops in one run). The bound is kept for the real-time run's jitter.
     add_test(NAME hil_scip_slam_60s COMMAND ${ONBOARD_HIL} --laser scip --mode slam --particles 10 --duration 60
              --max-collisions 1 --out ${PROJECT_BINARY_DIR}/hil/scip_slam)
     add_test(NAME hil_sick_slam_20s COMMAND ${ONBOARD_HIL} --laser sick --mode slam --particles 10 --duration 20

@@ -198,6 +198,14 @@ bool MappingController::plan(hal::TimeUs now) {
   return worked;
 }
 
+hal::DriveCommand MappingController::tour_command(hal::TimeUs now, double dt) {
+  const hal::DriveCommand wanted = limiter_.limit(follower_.command(pose_, now), dt);
+  if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return wanted;
+  ++stats_.collision_stops;
+  limiter_.reset();
+  return {now, 0.0, 0.0};
+}
+
 hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt) {
   escape_.note_pose(pose_);
   if (explorer_.done()) {
@@ -253,8 +261,8 @@ bool MappingController::control(hal::TimeUs now, hal::TimeUs period) {
   }
   // Steer from the freshest pose, at the control rate.
   const double dt = hal::to_seconds(period);
-  const hal::DriveCommand wanted = config_.planner == Planner::kExplore ? explore_command(now, dt)
-                                                                        : limiter_.limit(follower_.command(pose_, now), dt);
+  const hal::DriveCommand wanted =
+      config_.planner == Planner::kExplore ? explore_command(now, dt) : tour_command(now, dt);
   command_ = gate_.apply(wanted, causes);
   return true;
 }

@@ -143,6 +143,9 @@ class MappingController {
     return config_.planner == Planner::kExplore && config_.explore.measurement == Measurement::kAtViewpoints;
   }
   hal::DriveCommand explore_command(hal::TimeUs now, double dt);
+  // The scripted tour's command, stopped when the current scan blocks it: the tour steers by the
+  // estimate, and a wrong estimate must not drive the robot into what the laser sees.
+  hal::DriveCommand tour_command(hal::TimeUs now, double dt);
   void log_pose(hal::TimeUs stamp, const Pose2& pose);
 
   ControllerConfig config_{};

@@ -48,6 +48,37 @@ TEST_CASE("known-pose maps match the world: walls recovered, free space clean", 
   }
 }
 
+TEST_CASE("a scripted tour through a wall stops before contact", "[e2e][safety]") {
+  // A 6 m x 3 m room split by a wall at x = 3 m with no door; the tour's one waypoint lies
+  // beyond it. The follower steers straight at it (the tour drives by the pose, here the true
+  // one): the scan check must stop the robot in front of the wall instead of driving into it.
+  const std::string dir = test_support::temp_dir("tour-wall");
+  const int w = 120, h = 60;  // 5 cm cells
+  std::string pixels(static_cast<std::size_t>(w * h), static_cast<char>(254));
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool border = x < 2 || y < 2 || x >= w - 2 || y >= h - 2;
+      const bool wall = x >= 59 && x <= 61;
+      if (border || wall) pixels[static_cast<std::size_t>(y * w + x)] = 0;
+    }
+  }
+  {
+    std::ofstream pgm(dir + "/split.pgm", std::ios::binary);
+    pgm << "P5\n" << w << " " << h << "\n255\n" << pixels;
+    std::ofstream yaml(dir + "/split.yaml");
+    yaml << "image: split.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+            "occupied_thresh: 0.65\nfree_thresh: 0.196\nstart: [1.0, 1.5, 0.0]\ntour: [[5.0, 1.5]]\n";
+  }
+  const std::string out = dir + "/out";
+  const auto r = run_onboard("--hal sim --world " + dir + "/split.yaml --mode map --duration 30 --no-progress --out " + out);
+  REQUIRE(r.status == 0);
+  const std::string summary = read_file(out + "/summary.json");
+  INFO(summary);
+  CHECK(json_number(summary, "collisions") == 0);
+  CHECK(json_number(summary, "collision_check_stops") > 0);
+  CHECK(json_number(summary, "reached") == 0);
+}
+
 TEST_CASE("replayed SLAM: same log, seed and configuration give a bit-identical trajectory", "[e2e][slam][determinism]") {
   // The first 150 scans of the Intel log keep this quick.
   const std::string dir = test_support::temp_dir("slam-det");
