@@ -198,12 +198,16 @@ bool MappingController::plan(hal::TimeUs now) {
   return worked;
 }
 
-hal::DriveCommand MappingController::tour_command(hal::TimeUs now, double dt) {
-  const hal::DriveCommand wanted = limiter_.limit(follower_.command(pose_, now), dt);
-  if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return wanted;
+bool MappingController::scan_blocks(const hal::DriveCommand& wanted) {
+  if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return false;
   ++stats_.collision_stops;
   limiter_.reset();
-  return {now, 0.0, 0.0};
+  return true;
+}
+
+hal::DriveCommand MappingController::tour_command(hal::TimeUs now, double dt) {
+  const hal::DriveCommand wanted = limiter_.limit(follower_.command(pose_, now), dt);
+  return scan_blocks(wanted) ? hal::DriveCommand{now, 0.0, 0.0} : wanted;
 }
 
 hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt) {
@@ -232,9 +236,7 @@ hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt)
   // Deciding with no path left to follow, or waiting for the decision after an escape: rest.
   if (pursuit_.done() || hold_for_plan_) return limiter_.limit({now, 0.0, 0.0}, dt);
   const hal::DriveCommand wanted = limiter_.limit(pursuit_.command(pose_, now), dt);
-  if (!check_collision(scan_, config_.beams.laser_mount, wanted, config_.collision).blocked) return wanted;
-  ++stats_.collision_stops;
-  limiter_.reset();
+  if (!scan_blocks(wanted)) return wanted;
   // The arc towards the path is blocked. Facing the path first often clears it (an obstacle
   // beside the robot lies off the straight line); a robot that already faces its path and is
   // still blocked has an obstacle ahead or inside its clearance. Inside the clearance every new

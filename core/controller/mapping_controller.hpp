@@ -146,6 +146,9 @@ class MappingController {
   // The scripted tour's command, stopped when the current scan blocks it: the tour steers by the
   // estimate, and a wrong estimate must not drive the robot into what the laser sees.
   hal::DriveCommand tour_command(hal::TimeUs now, double dt);
+  // Whether the current scan blocks `wanted` (the short-horizon check); a blocked command is
+  // counted and resets the velocity limiter.
+  bool scan_blocks(const hal::DriveCommand& wanted);
   void log_pose(hal::TimeUs stamp, const Pose2& pose);
 
   ControllerConfig config_{};
