@@ -24,6 +24,11 @@ struct FollowerParams {
   double heading_gain = 1.5;                         // (rad/s) per rad
   double cruise_v = 0.6;                             // m/s
   double approach_distance = 0.8;                    // m; slow down inside it
+  // us the robot may stand blocked by the collision check, with no escape left to try, before
+  // the tour gives the waypoint up and goes on to the next: a waypoint still blocked after the
+  // escapes cannot be reached on a straight leg from here (a door jamb seen through a pose
+  // estimate a decimetre off), and standing in front of it for the rest of the run maps nothing.
+  hal::TimeUs give_up_after = 30'000'000;
 };
 
 class WaypointFollower {
@@ -31,6 +36,7 @@ class WaypointFollower {
   void set_route(std::span<const Waypoint> route) {
     route_ = route;
     next_ = 0;
+    skipped_ = 0;
   }
   void set_params(const FollowerParams& p) { params_ = p; }
 
@@ -54,7 +60,15 @@ class WaypointFollower {
     return {now, params_.cruise_v * scale * std::cos(error), w};
   }
 
+  // Gives up the current waypoint (counted in skipped()).
+  void skip() {
+    if (done()) return;
+    ++next_;
+    ++skipped_;
+  }
+
   bool done() const { return next_ >= route_.size(); }
+  std::size_t skipped() const { return skipped_; }
   std::size_t next_index() const { return next_; }
   std::size_t size() const { return route_.size(); }
 
@@ -62,6 +76,7 @@ class WaypointFollower {
   static double distance_to(const Pose2& p, const Waypoint& w) { return std::hypot(w.x - p.x, w.y - p.y); }
   std::span<const Waypoint> route_{};
   std::size_t next_ = 0;
+  std::size_t skipped_ = 0;
   FollowerParams params_{};
 };
 

@@ -206,8 +206,31 @@ bool MappingController::scan_blocks(const hal::DriveCommand& wanted) {
 }
 
 hal::DriveCommand MappingController::tour_command(hal::TimeUs now, double dt) {
+  escape_.note_pose(pose_);
+  if (escape_.active()) {
+    const EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);
+    if (e.status == EscapeStatus::kRunning && !e.halt) return limiter_.limit(e.command, dt);
+    limiter_.reset();
+    if (e.status == EscapeStatus::kRunning) ++stats_.collision_stops;
+    return {now, 0.0, 0.0};  // succeeded or failed: the next cycle heads for the waypoint again
+  }
   const hal::DriveCommand wanted = limiter_.limit(follower_.command(pose_, now), dt);
-  return scan_blocks(wanted) ? hal::DriveCommand{now, 0.0, 0.0} : wanted;
+  if (!scan_blocks(wanted)) {
+    tour_blocked_since_ = kNotBlocked;
+    return wanted;
+  }
+  // Blocked. Inside an obstacle's clearance the robot first gets out (as exploring does) and
+  // heads for the waypoint again from there; standing blocked with no escape left for
+  // give_up_after, it skips the waypoint.
+  if (escape_.start(now, pose_, scan_, config_.beams.laser_mount)) {
+    tour_blocked_since_ = kNotBlocked;
+  } else if (tour_blocked_since_ == kNotBlocked) {
+    tour_blocked_since_ = now;
+  } else if (now - tour_blocked_since_ > config_.follower.give_up_after) {
+    follower_.skip();
+    tour_blocked_since_ = kNotBlocked;
+  }
+  return {now, 0.0, 0.0};
 }
 
 hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt) {

@@ -163,6 +163,9 @@ class MappingController {
   PurePursuit pursuit_;
   bool blocked_ = false;  // the collision check stopped the robot since the last plan step
   Escape escape_;
+  // Since when the tour has stood blocked with no escape to try (kNotBlocked: it is not).
+  static constexpr hal::TimeUs kNotBlocked = -1;
+  hal::TimeUs tour_blocked_since_ = kNotBlocked;
   bool replan_ = false;         // an escape ended: the explorer decides again from here
   bool hold_for_plan_ = false;  // and the robot stands until that decision is made
   LookAround look_;

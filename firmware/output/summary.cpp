@@ -284,7 +284,8 @@ bool write_summary(const std::string& path, const RunFacts& f, core::TaskTable& 
 
   j.begin_object("route")
       .value("waypoints", static_cast<std::uint64_t>(c.follower().size()))
-      .value("reached", static_cast<std::uint64_t>(c.follower().next_index()))
+      .value("reached", static_cast<std::uint64_t>(c.follower().next_index() - c.follower().skipped()))
+      .value("skipped", static_cast<std::uint64_t>(c.follower().skipped()))
       .value("complete", c.route_done())
       .end_object();
 

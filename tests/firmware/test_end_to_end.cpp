@@ -48,11 +48,10 @@ TEST_CASE("known-pose maps match the world: walls recovered, free space clean", 
   }
 }
 
-TEST_CASE("a scripted tour through a wall stops before contact", "[e2e][safety]") {
-  // A 6 m x 3 m room split by a wall at x = 3 m with no door; the tour's one waypoint lies
-  // beyond it. The follower steers straight at it (the tour drives by the pose, here the true
-  // one): the scan check must stop the robot in front of the wall instead of driving into it.
-  const std::string dir = test_support::temp_dir("tour-wall");
+namespace {
+// A 6 m x 3 m room split by a wall at x = 3 m with no door; the robot starts at (1, 1.5) facing
+// the wall. Returns the world's YAML path.
+std::string write_split_world(const std::string& dir, const std::string& tour) {
   const int w = 120, h = 60;  // 5 cm cells
   std::string pixels(static_cast<std::size_t>(w * h), static_cast<char>(254));
   for (int y = 0; y < h; ++y) {
@@ -62,21 +61,49 @@ TEST_CASE("a scripted tour through a wall stops before contact", "[e2e][safety]"
       if (border || wall) pixels[static_cast<std::size_t>(y * w + x)] = 0;
     }
   }
-  {
-    std::ofstream pgm(dir + "/split.pgm", std::ios::binary);
-    pgm << "P5\n" << w << " " << h << "\n255\n" << pixels;
-    std::ofstream yaml(dir + "/split.yaml");
-    yaml << "image: split.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
-            "occupied_thresh: 0.65\nfree_thresh: 0.196\nstart: [1.0, 1.5, 0.0]\ntour: [[5.0, 1.5]]\n";
-  }
+  std::ofstream pgm(dir + "/split.pgm", std::ios::binary);
+  pgm << "P5\n" << w << " " << h << "\n255\n" << pixels;
+  std::ofstream yaml(dir + "/split.yaml");
+  yaml << "image: split.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+          "occupied_thresh: 0.65\nfree_thresh: 0.196\nstart: [1.0, 1.5, 0.0]\ntour: "
+       << tour << "\n";
+  return dir + "/split.yaml";
+}
+}  // namespace
+
+TEST_CASE("a scripted tour through a wall stops before contact", "[e2e][safety]") {
+  // The tour's one waypoint lies beyond the wall. The follower steers straight at it (the tour
+  // drives by the pose, here the true one): the scan check must stop the robot in front of the
+  // wall instead of driving into it.
+  const std::string dir = test_support::temp_dir("tour-wall");
+  const std::string world = write_split_world(dir, "[[5.0, 1.5]]");
   const std::string out = dir + "/out";
-  const auto r = run_onboard("--hal sim --world " + dir + "/split.yaml --mode map --duration 30 --no-progress --out " + out);
+  const auto r = run_onboard("--hal sim --world " + world + " --mode map --duration 30 --no-progress --out " + out);
   REQUIRE(r.status == 0);
   const std::string summary = read_file(out + "/summary.json");
   INFO(summary);
   CHECK(json_number(summary, "collisions") == 0);
   CHECK(json_number(summary, "collision_check_stops") > 0);
   CHECK(json_number(summary, "reached") == 0);
+}
+
+TEST_CASE("a tour waypoint that stays blocked is given up and the tour goes on", "[e2e][safety]") {
+  // The first waypoint lies beyond the wall, the second on the robot's side. The robot escapes
+  // from the wall's clearance, heads for the waypoint again, and once no escape is left and it
+  // has stood blocked for FollowerParams::give_up_after (30 s) it skips the waypoint and drives
+  // to the next: the tour completes instead of standing there for the rest of the run.
+  const std::string dir = test_support::temp_dir("tour-skip");
+  const std::string world = write_split_world(dir, "[[5.0, 1.5], [1.0, 2.2]]");
+  const std::string out = dir + "/out";
+  const auto r = run_onboard("--hal sim --world " + world + " --mode map --duration 300 --no-progress --out " + out);
+  REQUIRE(r.status == 0);
+  const std::string summary = read_file(out + "/summary.json");
+  INFO(summary);
+  CHECK(summary.find("\"end_reason\": \"tour_complete\"") != std::string::npos);
+  CHECK(json_number(summary, "collisions") == 0);
+  CHECK(json_number(summary, "skipped") == 1);
+  CHECK(json_number(summary, "reached") == 1);
+  CHECK(json_number(summary, "simulated_seconds") > 30);
 }
 
 TEST_CASE("replayed SLAM: same log, seed and configuration give a bit-identical trajectory", "[e2e][slam][determinism]") {
