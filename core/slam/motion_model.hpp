@@ -74,6 +74,13 @@ class OdometryMotionModel {
     return -0.5 * (sq(rot1_err / s1) + sq((h.trans - d.trans) / st) + sq(rot2_err / s2)) - std::log(s1 * st * s2);
   }
 
+  // How far the position reached by motion d can lie from the odometry's prediction at `sigmas`
+  // standard deviations: the translation's sigma along the travel, the first rotation's sigma
+  // times the distance across it.
+  double position_tolerance(const OdometryDelta& d, double sigmas) const {
+    return sigmas * std::hypot(trans_sigma(d), rot_sigma(d.rot1, d.trans) * d.trans);
+  }
+
   const MotionModelParams& params() const { return p_; }
 
  private:

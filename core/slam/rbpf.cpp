@@ -23,6 +23,9 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
     return Status::kInvalidArgument;
   }
   if (!(p.observation_gain >= 1e-3 && p.observation_gain <= 1e6)) return Status::kInvalidArgument;
+  if (!(p.plausible_sigmas >= 0.0 && p.plausible_sigmas <= 1e6) || !(p.plausible_floor >= 0.0 && p.plausible_floor <= 1e6)) {
+    return Status::kInvalidArgument;
+  }
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
     return Status::kInvalidArgument;
   }
@@ -177,11 +180,23 @@ bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const 
   const Pose2 mode = matcher_.optimize(p.map, compose(p.pose, since), heading_search(odometry), match, evaluations);
   stats_.evaluations += evaluations;
   if (matcher_.failed(match)) return false;
+  // Against the odometry since the update: earlier gated fixes are matches themselves.
+  if (!plausible(p.pose, OdometryMotionModel::decompose(last_odometry_, odometry), mode)) {
+    ++stats_.implausible_matches;
+    return false;
+  }
   ++stats_.gated_matches;
   moved = fix_motion_ = relative(p.pose, mode);
   fix_odometry_ = odometry;
   gated_fix_ = true;
   return true;
+}
+
+bool Rbpf::plausible(const Pose2& from, const OdometryDelta& u, const Pose2& mode) const {
+  if (!(params_.plausible_sigmas > 0.0)) return true;
+  const Pose2 predicted = OdometryMotionModel::apply(from, u);
+  const double off = std::hypot(mode.x - predicted.x, mode.y - predicted.y);
+  return off <= motion_.position_tolerance(u, params_.plausible_sigmas) + params_.plausible_floor;
 }
 
 void Rbpf::log_gated(const Pose2& moved, hal::TimeUs stamp) {
@@ -200,6 +215,10 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double search, 
   const Pose2 mode = matcher_.optimize(p.map, predicted, search, match, evaluations);
   stats_.evaluations += evaluations;
   out.failed = matcher_.failed(match);
+  if (!out.failed && !plausible(p.pose, u, mode)) {
+    ++stats_.implausible_matches;
+    out.failed = true;
+  }
   out.mode = mode;
   if (out.failed) return;
   // Eqs. 6.15-6.21: tau(x_j) = p(z | m, x_j) p(x_j | x_{t-1}, u) on a grid around the mode. The

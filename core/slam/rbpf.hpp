@@ -49,6 +49,16 @@ struct RbpfParams {
   // update is the matched one, then odometry). The odometry's error no longer piles up between
   // updates, where gating on its (wrong) rotation let 1 rad of heading error through.
   bool match_gated_scans = true;
+  // A match is taken only where the odometry's error model allows it: within plausible_sigmas
+  // standard deviations of the odometry's prediction (MotionModelParams::position_tolerance)
+  // plus plausible_floor for the matcher's own error; beyond, it counts as failed (thesis
+  // 6.5.4: the odometry proposal). Parallel to long walls a scan looks the same wherever the
+  // robot is, and the sparse cells that grazing beams left in the map match best exactly where
+  // they were made: in the simulator's hall, with exact odometry, the gated scans' matches held
+  // the estimate at the start while the robot drove 3 m (docs/benchmarks/slam.md). The bound is
+  // loose (1 m of travel: 0.47 m); no Intel match comes near it. 0: no check.
+  double plausible_sigmas = 3.0;
+  double plausible_floor = 0.05;  // m, one cell
   // Proposal sampling grid around the matched pose (GMapping llsamplerange / llsamplestep,
   // lasamplerange / lasamplestep): 3 x 3 x 3 = 27 poses by default.
   double sample_range_xy = 0.01;
@@ -103,6 +113,7 @@ struct RbpfStats {
   std::uint64_t resamplings = 0;
   std::uint64_t match_failures = 0;   // particle-updates that fell back to the motion model
   std::uint64_t gated_matches = 0;    // gated scans whose match fixed the pose (match_gated_scans)
+  std::uint64_t implausible_matches = 0;  // matches beyond the odometry's error bound (plausible_sigmas)
   std::uint64_t evaluations = 0;      // scan-likelihood evaluations
   std::uint64_t unlogged_scans = 0;   // gated scans beyond the gated log's capacity
   double last_neff = 0.0;
@@ -156,6 +167,8 @@ class Rbpf {
   Pose2 motion_since_update(const Pose2& odometry) const;
   // Matches a gated scan against the best particle's map; on success records the fix and returns
   // true with `moved` (the matched motion since the last update).
+  // Whether `mode` lies within the odometry error's bound around `from` moved by u.
+  bool plausible(const Pose2& from, const OdometryDelta& u, const Pose2& mode) const;
   bool match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
   // Appends a scan skipped by the gating to the gated log (a refused update logs nothing).

@@ -88,6 +88,10 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_double(value, o.observation_gain) || !(o.observation_gain >= 0.001) || o.observation_gain > 1e6) {
       return bad("expected a gain in [0.001, 1e6]");
     }
+  } else if (name == "match-bound") {
+    if (!parse_double(value, o.match_bound) || !(o.match_bound >= 0.0) || o.match_bound > 1000.0) {
+      return bad("expected standard deviations in [0, 1000] (0: no bound)");
+    }
   } else if (name == "map-size") {
     double m = 0.0;
     if (!parse_double(value, m) || m <= 0.0) return bad("expected the map's side in metres, > 0");
@@ -343,6 +347,9 @@ Run:
   --observation-gain G     SLAM: the weights take the log-likelihood divided by G times the
                            particle count (default 3, GMapping's ogain; 1 weighs a scan 3 times
                            as strongly and resamples more often)
+  --match-bound K          SLAM: a scan match farther than K standard deviations of the odometry
+                           error model (plus one cell) from the odometry's prediction counts as
+                           failed and the odometry proposal is used (default 3; 0: no bound)
   --map-size M             side in metres of the square map (--hal replay, --hal linux without
                            --world; default 102.4), rounded up to whole 1.6 m patches; at most
                            409.6 for SLAM (each particle reserves 8 bytes per patch of it) and

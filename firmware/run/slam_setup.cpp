@@ -15,6 +15,7 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   p.matcher.usable_range = usable_range;
   p.beams.usable_range = usable_range;
   p.observation_gain = o.observation_gain;
+  p.plausible_sigmas = o.match_bound;
   const int patches = o.map_size_m ? map_patches_for(*o.map_size_m).value_or(0) : core::config::kDefaultMapPatchesPerAxis;
   const auto [cx, cy] = o.map_centre.value_or(std::make_pair(start.x, start.y));
   p.map_geometry = square_map(cx, cy, patches);
@@ -23,15 +24,16 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   // 361-beam scans, so 480 per particle leaves a margin. The 30-particle default
   // keeps the default pool (14500, under 64 MiB reserved); larger filters get what they need, up
   // to the compile-time cap.
-  // A map larger than the default holds more of the building: a quarter of the extra extent's
-  // patches on top at 30 particles, in proportion to the particle count (MIT Killian at 300 m:
-  // the best map has 6695 written patches of 35344, and 30 particles peaked at 13402 patches;
-  // on its 272 m map 80 particles peaked at 50046, as each lineage keeps its own copies of the
-  // long stretches since it last merged with the others). The default extent adds nothing.
+  // A map larger than the default holds more of the building: three quarters of the extra
+  // extent's patches on top at 30 particles, in proportion to the particle count. Each lineage
+  // keeps its own copies of the long stretches since it last merged with the others: MIT
+  // Killian on its 272 m map peaked at 24110 patches with 30 particles (observation gain 3,
+  // which resamples less often than 1 did), where a quarter (20601 patches) refused 313-1324 of
+  // its 1574-1814 updates. The default extent adds nothing.
   const std::size_t map_patches = static_cast<std::size_t>(patches) * static_cast<std::size_t>(patches);
   const std::size_t default_patches =
       static_cast<std::size_t>(core::config::kDefaultMapPatchesPerAxis) * core::config::kDefaultMapPatchesPerAxis;
-  const std::size_t extra = map_patches > default_patches ? (map_patches - default_patches) * p.particles / 120 : 0;
+  const std::size_t extra = map_patches > default_patches ? (map_patches - default_patches) * p.particles / 40 : 0;
   const std::size_t wanted = 480 * p.particles + extra;
   if (wanted > p.patch_pool_size) p.patch_pool_size = std::min(wanted, core::config::kMaxSlamPatches);
   // Each particle carves two patch-handle tables of the map's extent (4 bytes per patch): 0.9 MiB

@@ -54,3 +54,13 @@ TEST_CASE("odometry motion model: the density peaks at the prediction", "[motion
     CHECK(model.log_density(from, x, d) < at_mode);
   }
 }
+
+TEST_CASE("odometry motion model: the position tolerance is k sigma along and across the travel", "[motion]") {
+  const core::OdometryMotionModel model;  // GMapping's defaults: srr 0.1, srt 0.2, str 0.1, stt 0.2
+  // 1 m straight: 0.1 m along (srr), 0.1 rad x 1 m across (str).
+  CHECK(model.position_tolerance({0.0, 1.0, 0.0}, 3.0) == Approx(3.0 * std::hypot(0.1, 0.1)));
+  // 0.5 m after a 0.5 rad first turn: along 0.1 * 0.5 + 0.2 * 0.5, across (0.2 * 0.5 + 0.1 * 0.5) * 0.5.
+  CHECK(model.position_tolerance({0.5, 0.5, 0.0}, 2.0) == Approx(2.0 * std::hypot(0.15, 0.075)));
+  // Standing still: the floors only (along), nothing across.
+  CHECK(model.position_tolerance({0.0, 0.0, 0.0}, 3.0) == Approx(3.0 * 0.002));
+}

@@ -239,6 +239,52 @@ TEST_CASE("rbpf: a gated scan is matched; its heading error does not reach the l
   }
 }
 
+TEST_CASE("rbpf: in a featureless corridor a match against the odometry's bound falls back to the odometry", "[rbpf]") {
+  // A 60 m corridor 3 m wide, its ends out of the 30 m laser's reach: the scan is the same
+  // wherever the robot stands on its axis, and the map's sparse cells from grazing beams match
+  // best where they were made. The odometry is exact; the robot drives 2 m.
+  for (const double sigmas : {3.0, 0.0}) {
+    test_support::BoxWorld corridor(1200, 60);
+    corridor.box(0, 0, 1199, 1).box(0, 58, 1199, 59);
+    std::vector<std::byte> buffer(std::size_t{64} << 20);
+    core::Arena arena{buffer};
+    auto filter = std::make_unique<core::Rbpf>();
+    core::RbpfParams p;
+    p.particles = 1;
+    p.start = {20.0, 1.5, 0.0};
+    p.map_geometry = {0.0, 0.0, 0.05, 1216, 64};
+    p.patch_pool_size = 4096;
+    p.trajectory_nodes = 4096;
+    p.plausible_sigmas = sigmas;
+    REQUIRE(filter->init(arena, p) == core::Status::kOk);
+    sim::SimLaser laser;
+    sim::LaserSpec spec = sim::LaserSpec::sick_lms();
+    spec.dropout_probability = 0.0;
+    REQUIRE(laser.init(corridor.view(), spec, 3, {}));
+    core::Pose2 odometry{};
+    for (int i = 0; i <= 20; ++i) {
+      const core::Pose2 truth{20.0 + 0.1 * i, 1.5, 0.0};
+      const hal::TimeUs t = hal::TimeUs{i} * 100'000;
+      laser.tick(t, truth);
+      hal::LaserScan scan;
+      REQUIRE(laser.read(t, scan) == hal::ReadStatus::kOk);
+      odometry = {0.1 * i, 0.0, 0.0};
+      filter->update(scan, odometry, t);
+    }
+    const double x = filter->current_pose(odometry).x;
+    INFO("bound " << sigmas << " sigmas: estimate x " << x << " (truth 22.0), implausible matches "
+                  << filter->stats().implausible_matches);
+    if (sigmas > 0.0) {
+      // Inside the bound the matches still pull back (about 0.23 m here): the bound stops the
+      // estimate from standing still, it does not make the corridor observable.
+      CHECK(std::abs(x - 22.0) < 0.3);
+      CHECK(filter->stats().implausible_matches > 0);
+    } else {
+      CHECK(std::abs(x - 22.0) > 1.0);  // without the bound the matches hold it at the start
+    }
+  }
+}
+
 TEST_CASE("rbpf: gated scans beyond the gated log's capacity are counted, updates go on", "[rbpf]") {
   test_support::BoxWorld room = room_world();
   std::vector<std::byte> buffer(std::size_t{64} << 20);
