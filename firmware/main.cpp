@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "onboard: %s\n", outcome.error.c_str());
     return outcome.exit_code;
   }
-  std::printf("onboard: wrote map.pgm, map.yaml, map.png, trajectory.txt, summary.json to %s\n",
-              options.out.c_str());
+  std::printf("onboard: wrote map.pgm, map.yaml, map.png, trajectory.txt, %ssummary.json to %s\n",
+              options.hal == firmware::HalKind::kSim ? "truth.txt, " : "", options.out.c_str());
   return 0;
 }

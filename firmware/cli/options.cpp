@@ -409,7 +409,8 @@ Linux devices (--hal linux; docs/drivers.md):
   --help                   this text
 
 Outputs in DIR: map.pgm, map.yaml (ROS map_server), map.png (map with path), trajectory.txt
-(timestamp x y theta per integrated scan), summary.json (counts, timing, memory, faults).
+(timestamp x y theta per integrated scan), summary.json (counts, timing, memory, faults); the
+simulator also writes truth.txt (the true pose at every scan's stamp, same format).
 Exit status: 0 success, 1 run-time failure, 2 bad command line or input.
 )";
 }

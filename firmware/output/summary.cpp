@@ -111,6 +111,7 @@ void write_sim(JsonWriter& j, const SimFacts& s) {
       .value("collisions", s.collisions)
       .value("final_position_error_m", std::hypot(s.true_pose.x - s.estimated_pose.x, s.true_pose.y - s.estimated_pose.y))
       .value("final_heading_error_rad", std::abs(core::normalize_angle(s.true_pose.theta - s.estimated_pose.theta)))
+      .value("truth_poses_dropped", s.truth_poses_dropped)
       .end_object();
   j.begin_object("map_score")
       .value("wall_cells_seen", static_cast<std::uint64_t>(s.score.wall_cells_seen))

@@ -26,6 +26,7 @@ struct SimFacts {
   sim::MapScore score{};
   core::Pose2 true_pose{};
   core::Pose2 estimated_pose{};
+  std::uint64_t truth_poses_dropped = 0;  // truth.txt: scans beyond the reserved capacity
   std::optional<sim::ExploreScore> explore;  // --mode explore
   // The same against the explorer's coverage map (with SLAM the scored map is the SLAM map's
   // best particle; this tells what exploration found from what that map kept).

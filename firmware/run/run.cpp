@@ -10,6 +10,7 @@
 #include "firmware/alloc/alloc_counter.hpp"
 #include "firmware/run/arena_storage.hpp"
 #include "firmware/run/linux_session.hpp"
+#include "firmware/output/trajectory_file.hpp"
 #include "firmware/run/outputs.hpp"
 #include "firmware/run/replay_session.hpp"
 #include "firmware/run/sim_session.hpp"
@@ -129,7 +130,7 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
   if (std::string err = session.init(o, arena); !err.empty()) return {2, err};
   if (std::string err = make_dir(o.out); !err.empty()) return {1, err};
 
-  const double duration_s = o.duration_s.value_or(o.mode == Mode::kExplore ? 1800.0 : 300.0);
+  const double duration_s = sim_duration_s(o);
   SimLoop loop{session, duration_s};
   const LoopResult r = run_loop(loop, hal::from_seconds(duration_s), o.realtime, progress);
 
@@ -145,9 +146,12 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
     truth.explore = session.explore_score();
     truth.explore_coverage = session.coverage_explore_score();
   }
+  truth.truth_poses_dropped = session.truth_dropped();
   if (std::string err = write_outputs(o.out, facts, session.tasks(), session.controller(), arena); !err.empty()) {
     return {1, err};
   }
+  std::string err;
+  if (!write_trajectory(session.truth(), o.out + "/truth.txt", err)) return {1, err};
   return {0, ""};
 }
 

@@ -25,6 +25,9 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
   if (!robot_.init(scenario_.view(), rc, scenario_.start, seen_)) {
     return "the start pose collides with a wall (robot radius " + std::to_string(rc.base.robot_radius) + " m)";
   }
+  // One entry per scan of the run (and a few spare), reserved now: the loop allocates nothing.
+  truth_.reserve(static_cast<std::size_t>(sim_duration_s(o) * rc.laser.rate_hz) + 4);
+  record_truth();
   for (const EStopPress& p : o.estop_presses) {
     if (!robot_.estop().add_press(hal::from_seconds(p.start_s), hal::from_seconds(p.start_s + p.duration_s))) {
       return "too many --estop-at presses (at most 16)";
@@ -69,7 +72,19 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
 
 void SimSession::cycle() {
   robot_.step();
+  record_truth();
   tasks_.run_cycle(robot_.now(), wall_);
+}
+
+void SimSession::record_truth() {
+  const sim::SimLaser& laser = robot_.laser();
+  if (laser.casts() == truth_casts_) return;
+  truth_casts_ = laser.casts();
+  if (truth_.size() == truth_.capacity()) {
+    ++truth_dropped_;
+    return;
+  }
+  truth_.push_back({laser.last_stamp(), laser.last_pose()});
 }
 
 std::function<core::CellClass(core::CellIndex)> SimSession::classifier() const {

@@ -3,6 +3,7 @@
 // runs it. The binary drives it to the end of the run; tests drive it cycle by cycle.
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,9 @@
 #include "sim_hal/score/map_score.hpp"
 
 namespace firmware {
+
+// The simulated run's length: --duration, else 1800 s exploring and 300 s otherwise.
+inline double sim_duration_s(const Options& o) { return o.duration_s.value_or(o.mode == Mode::kExplore ? 1800.0 : 300.0); }
 
 class SimSession {
  public:
@@ -37,6 +41,11 @@ class SimSession {
   // threshold and its mean coverage below 0.25 (the frontiers' free test).
   sim::ExploreScore coverage_explore_score() const;
 
+  // The true pose at every scan's stamp (truth.txt), up to the capacity reserved at init for
+  // the run's duration; scans beyond it are counted.
+  std::span<const core::StampedPose> truth() const { return truth_; }
+  std::uint64_t truth_dropped() const { return truth_dropped_; }
+
   sim::SimRobot& robot() { return robot_; }
   core::MappingController& controller() { return controller_; }
   core::TaskTable& tasks() { return tasks_; }
@@ -46,7 +55,11 @@ class SimSession {
   // The estimator's map as cell classes (SLAM: the best particle's).
   std::function<core::CellClass(core::CellIndex)> classifier() const;
 
+  void record_truth();
+
   Scenario scenario_;
+  std::vector<core::StampedPose> truth_;
+  std::uint64_t truth_casts_ = 0, truth_dropped_ = 0;
   std::vector<std::uint8_t> seen_;
   sim::SimRobot robot_;
   core::MappingController controller_;

@@ -33,6 +33,8 @@ void SimLaser::tick(hal::TimeUs now, const core::Pose2& true_pose) {
   next_ = now + period_;
   scan_.stamp = now;
   cast(true_pose);
+  ++casts_;
+  last_pose_ = true_pose;
   fresh_ = true;
 }
 

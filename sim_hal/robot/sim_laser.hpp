@@ -40,6 +40,10 @@ class SimLaser final : public hal::LaserScanner {
   const hal::DeviceCounters& counters() const override { return counters_; }
   void set_stalled(bool stalled) { stalled_ = stalled; }
   const LaserSpec& spec() const { return spec_; }
+  // Scans cast so far, and the last one's stamp and true pose (ground truth for the estimate).
+  std::uint64_t casts() const { return casts_; }
+  hal::TimeUs last_stamp() const { return scan_.stamp; }
+  const core::Pose2& last_pose() const { return last_pose_; }
 
  private:
   void cast(const core::Pose2& pose);
@@ -54,6 +58,8 @@ class SimLaser final : public hal::LaserScanner {
   hal::TimeUs period_ = 100'000;
   hal::TimeUs next_ = 0;
   hal::DeviceCounters counters_{};
+  std::uint64_t casts_ = 0;
+  core::Pose2 last_pose_{};
 };
 
 }  // namespace sim

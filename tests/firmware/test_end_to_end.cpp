@@ -31,6 +31,32 @@ TEST_CASE("same world and seed give bit-identical map and trajectory", "[e2e][de
   CHECK(read_file(a + "/map.pgm") != read_file(c + "/map.pgm"));  // the laser noise depends on the seed
 }
 
+TEST_CASE("the simulator writes truth.txt: the true pose at every scan's stamp", "[e2e][truth]") {
+  // Mapping at the true pose, each trajectory line is the truth at its scan's stamp: the two
+  // files agree line for line. With SLAM every estimate's stamp has its truth line.
+  const std::string known = test_support::temp_dir("truth-map");
+  REQUIRE(run_onboard("--hal sim --world office --mode map --duration 30 --no-progress --out " + known).status == 0);
+  const std::string truth = read_file(known + "/truth.txt");
+  CHECK(std::count(truth.begin(), truth.end(), '\n') == 301);  // 10 Hz over 30 s, the first at 0
+  CHECK(truth == read_file(known + "/trajectory.txt"));
+  CHECK(json_number(read_file(known + "/summary.json"), "truth_poses_dropped") == 0);
+
+  const std::string slam = test_support::temp_dir("truth-slam");
+  REQUIRE(run_onboard("--hal sim --world office --mode slam --duration 30 --no-progress --out " + slam).status == 0);
+  std::istringstream estimate(read_file(slam + "/trajectory.txt"));
+  const std::string slam_truth = read_file(slam + "/truth.txt");
+  CHECK(json_number(read_file(slam + "/summary.json"), "allocations_after_init") == 0);
+  std::string line;
+  int lines = 0;
+  while (std::getline(estimate, line)) {
+    const std::string stamp = line.substr(0, line.find(' '));
+    INFO(stamp);
+    CHECK((slam_truth.rfind(stamp + " ", 0) == 0 || slam_truth.find("\n" + stamp + " ") != std::string::npos));
+    ++lines;
+  }
+  CHECK(lines > 200);
+}
+
 TEST_CASE("known-pose maps match the world: walls recovered, free space clean", "[e2e][map]") {
   for (const char* world : {"office", "corridor", "hall"}) {
     INFO(world);
