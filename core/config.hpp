@@ -33,8 +33,9 @@ inline constexpr std::size_t kMaxPatches = 16384;
 inline constexpr std::size_t kMaxParticles = 128;
 // Patches shared by all particles' maps (4232 bytes each): the default run uses 14500
 // (docs/memory.md); larger filters and maps take more up to this cap (firmware/run/slam_setup.cpp).
-// MIT Killian at 80 particles on its 272 m map peaks at about 50000.
-inline constexpr std::size_t kMaxSlamPatches = 65536;
+// MIT Killian at 80 particles on its 272 m map peaks at 72010 (observation gain 3; at 65536 it
+// refused 1113-1471 of its updates).
+inline constexpr std::size_t kMaxSlamPatches = 131072;
 // Poses evaluated around the matched mode for the improved proposal: at most 5 per axis.
 inline constexpr int kMaxProposalStepsPerSide = 2;
 inline constexpr std::size_t kMaxProposalSamples = 125;
@@ -66,9 +67,10 @@ inline constexpr std::size_t kMaxTasks = 8;
 
 // --- Memory --------------------------------------------------------------------------------------
 // The arena from which all core storage is carved at init. Virtual until touched on Linux.
-// 320 MiB: room for 80-particle SLAM on a 272 m map (about 230 MiB of patches and 18 MiB of
-// patch-handle tables). Only what a configuration carves is ever touched (the default: 63 MiB).
-inline constexpr std::size_t kArenaBytes = std::size_t{320} << 20;
+// 640 MiB: room for 80-particle SLAM on a 272 m map (88008 patches, 355 MiB, and 18 MiB of
+// patch-handle tables: 377 MiB reserved for MIT Killian). Only what a configuration carves is
+// ever touched (the default: 63 MiB).
+inline constexpr std::size_t kArenaBytes = std::size_t{640} << 20;
 inline constexpr std::size_t kMaxArenaModules = 16;
 
 }  // namespace core::config

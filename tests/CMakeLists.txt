@@ -16,7 +16,12 @@ if(ONBOARD_TESTS)
       ONBOARD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       ONBOARD_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
   add_dependencies(onboard_tests onboard)
-  catch_discover_tests(onboard_tests PROPERTIES TIMEOUT 600)
+  # --warn NoTests: a test whose name ctest mangled fails instead of passing with nothing run.
+  catch_discover_tests(onboard_tests EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
+  # ctest splits a test name at ';', and Catch then runs no test and passes: seventeen tests
+  # never ran under ctest that way. No name may hold one.
+  add_test(NAME test_names_hold_no_semicolon
+           COMMAND bash -c "! $<TARGET_FILE:onboard_tests> --list-test-names-only | grep -n ';'")
   # The static-memory profile end to end: stack analysis needs GCC's -fcallgraph-info.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_test(NAME memory_report COMMAND bash ${PROJECT_SOURCE_DIR}/tools/memory_report_test.sh

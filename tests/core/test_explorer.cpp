@@ -56,7 +56,7 @@ TEST_CASE("CL and scan counting go to the near pocket, IG to the far hall", "[ex
   CHECK(Crafted(with(core::Strategy::kInfoGain)).decide(robot).x > 11.0);
 }
 
-TEST_CASE("IG_WIN keeps to its window; IG_CL's alpha moves the choice between CL and IG", "[explore][explorer]") {
+TEST_CASE("IG_WIN keeps to its window, IG_CL's alpha moves the choice between CL and IG", "[explore][explorer]") {
   const core::Pose2 robot{4.0, 4.0, 0.0};
   CHECK(Crafted(with(core::Strategy::kInfoGainWindow)).decide(robot).x < 3.0);  // the hall is 8 m away
   CHECK(Crafted(with(core::Strategy::kInfoGainClosest, 0.0)).decide(robot).x < 3.0);

@@ -112,7 +112,7 @@ TEST_CASE("frontiers: walls separate regions, small ones are ignored and counted
   for (int c : f.finder.cells()) CHECK((c >= 12 + 4 && c <= 12 + 8));
 }
 
-TEST_CASE("frontiers: diagonal contact joins regions; uncertain and occupied cells are not free", "[plan]") {
+TEST_CASE("frontiers: diagonal contact joins regions, uncertain and occupied cells are not free", "[plan]") {
   Fixture f;
   const Picture p = picture({
       "#?####",

@@ -54,7 +54,7 @@ TEST_CASE("a look takes one scan standing at each of its headings, half a turn a
   CHECK(*std::max_element(rates.begin(), rates.end()) > 0.5);
 }
 
-TEST_CASE("a look with four headings sees the quarter turns; one that cannot turn ends at its timeout", "[control][look]") {
+TEST_CASE("a look with four headings sees the quarter turns, one that cannot turn ends at its timeout", "[control][look]") {
   const test_support::BoxWorld world(200, 200);
   sim::DiffDrive base;
   const core::Pose2 start{5.0, 5.0, -3.0};

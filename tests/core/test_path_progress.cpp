@@ -35,7 +35,7 @@ TEST_CASE("a later leg of the path that passes close by does not count as progre
   CHECK(p.remaining(0.0, 0.4) == Approx(1.0));
 }
 
-TEST_CASE("a robot following a detour keeps its target; one standing still gives it up, unless held", "[explore][explorer]") {
+TEST_CASE("a robot following a detour keeps its target, one standing still gives it up, unless held", "[explore][explorer]") {
   // An explored room 0.5 .. 7.5 m x 0.5 .. 5.5 m, split by a wall at x = 3.8 .. 4.2 from the bottom
   // to y = 4 m; the bottom wall of the right half was never seen (a frontier along y = 0.5). The robot
   // at (2, 1) must drive up around the wall's end and down again: along its path the straight-line

@@ -48,7 +48,7 @@ TEST_CASE("entry distance equals the geometric distance to the cell boundary", "
   CHECK(t_wall * 9.0 == Approx(3.5));
 }
 
-TEST_CASE("rays leaving the grid stop at the edge; non-finite input visits nothing", "[ray]") {
+TEST_CASE("rays leaving the grid stop at the edge, non-finite input visits nothing", "[ray]") {
   const auto cells = cells_of(8.5, 8.5, 20.0, 8.5);
   CHECK(cells.size() == 2);
   CHECK(cells_of(NAN, 1.0, 2.0, 2.0).empty());

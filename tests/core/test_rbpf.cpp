@@ -198,7 +198,7 @@ TEST_CASE("rbpf: a scan skipped by the gating is logged with its odometry since 
   CHECK(rig.filter->stats().unlogged_scans == 0);
 }
 
-TEST_CASE("rbpf: a gated scan is matched; its heading error does not reach the log or the next update", "[rbpf]") {
+TEST_CASE("rbpf: a gated scan is matched, its heading error does not reach the log or the next update", "[rbpf]") {
   // Turning almost in place (5 cm sideways: the odometry's rot1 and rot2 are large, as in the
   // perturbed logs), the odometry reports 0.7 rad less turning than the truth, which is past
   // the 0.35 rad straight-driving cap of the heading search but inside the turning cap.
@@ -324,7 +324,7 @@ TEST_CASE("rbpf: gated scans beyond the gated log's capacity are counted, update
   CHECK(other.init(arena, too_big) == core::Status::kCapacityExceeded);
 }
 
-TEST_CASE("rbpf: same inputs and seed give bit-identical poses; updates allocate nothing", "[rbpf][alloc]") {
+TEST_CASE("rbpf: same inputs and seed give bit-identical poses, updates allocate nothing", "[rbpf][alloc]") {
   FilterRig a(10), b(10);
   a.step(0);
   b.step(0);
@@ -341,7 +341,7 @@ TEST_CASE("rbpf: same inputs and seed give bit-identical poses; updates allocate
   }
 }
 
-TEST_CASE("rbpf: copies of one particle share one match and proposal; only the draws differ", "[rbpf]") {
+TEST_CASE("rbpf: copies of one particle share one match and proposal, only the draws differ", "[rbpf]") {
   // After the first scan every particle holds the same map at the same pose, so the second
   // update matches once for all of them: exactly the evaluations of a one-particle filter.
   FilterRig one(1), many(12);
@@ -363,7 +363,7 @@ TEST_CASE("rbpf: copies of one particle share one match and proposal; only the d
   }
 }
 
-TEST_CASE("rbpf: the scan goes into each resampled survivor's map once; its copies share the result", "[rbpf]") {
+TEST_CASE("rbpf: the scan goes into each resampled survivor's map once, its copies share the result", "[rbpf]") {
   // Two filters on the same inputs and seed: one resamples as soon as the weights differ at
   // all (the first update leaves them equal: every particle drew from the same proposal), one
   // never. Up to the third update's draws both take the same random numbers, so each survivor

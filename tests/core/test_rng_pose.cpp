@@ -6,7 +6,7 @@
 #include "core/math/pose2.hpp"
 #include "core/math/rng.hpp"
 
-TEST_CASE("rng: same seed gives the same sequence; gaussian has unit moments", "[rng]") {
+TEST_CASE("rng: same seed gives the same sequence, gaussian has unit moments", "[rng]") {
   core::Rng a(7), b(7), c(8);
   int differ = 0;
   for (int i = 0; i < 100; ++i) {

@@ -312,7 +312,7 @@ core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserS
 }
 }  // namespace
 
-TEST_CASE("scan matcher evaluation agrees with the plain reference; the window cache changes nothing", "[matcher]") {
+TEST_CASE("scan matcher evaluation agrees with the plain reference, the window cache changes nothing", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
   const core::Pose2 truth{6.0, 4.5, 0.3};

@@ -92,7 +92,7 @@ TEST_CASE("GPIO e-stop: active low, debounced, a read failure is kError and pres
   CHECK(counters.reads == 6);
 }
 
-TEST_CASE("GPIO LED: the pattern's level, written only on change; failures counted", "[gpio]") {
+TEST_CASE("GPIO LED: the pattern's level, written only on change, failures counted", "[gpio]") {
   FakeOutput line;
   drivers::GpioCounters counters;
   drivers::GpioLed led(line, counters);

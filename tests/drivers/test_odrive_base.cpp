@@ -186,7 +186,7 @@ TEST_CASE("drive commands go out as Set_Input_Vel with signs and gear ratio", "[
   CHECK(rig.base.drive().counters().errors == 2);
 }
 
-TEST_CASE("a stale node faults odometry until it reports again; no distance is lost", "[odrive]") {
+TEST_CASE("a stale node faults odometry until it reports again, no distance is lost", "[odrive]") {
   Rig rig;
   rig.step(0, 0);
   CHECK(rig.run(10, 0.01, 0.01) == 0);
@@ -233,7 +233,7 @@ TEST_CASE("an implausible jump is counted and excluded from odometry", "[odrive]
   CHECK(rig.base.node_counters(OdriveBase::kLeft).jumps == 1);
 }
 
-TEST_CASE("error frames are counted; bus-off faults until the controller restarts", "[odrive]") {
+TEST_CASE("error frames are counted, bus-off faults until the controller restarts", "[odrive]") {
   Rig rig;
   rig.step(0, 0);
   CHECK(rig.run(3, 0.01, 0.01) == 0);
@@ -404,7 +404,7 @@ TEST_CASE("read drains a bounded number of frames per call", "[odrive]") {
   CHECK(rig.bus.rx_pending() == 6);
 }
 
-TEST_CASE("receive errors are counted and do not stop draining; a lost bus is not counted per read", "[odrive]") {
+TEST_CASE("receive errors are counted and do not stop draining, a lost bus is not counted per read", "[odrive]") {
   Rig rig;
   rig.step(0, 0);
   for (int i = 0; i < 3; ++i) rig.bus.push_rx_failure();

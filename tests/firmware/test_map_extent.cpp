@@ -83,7 +83,7 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
   CHECK(inside(q.map_geometry, 20.5, -65.0));
 }
 
-TEST_CASE("a large map at many particles gets its share of the extent; the largest shrinks the pool to what the arena holds", "[map_extent]") {
+TEST_CASE("a large map at many particles gets its share of the extent, the largest shrinks the pool to what the arena holds", "[map_extent]") {
   firmware::Options o;
   o.map_size_m = 272.0;  // MIT Killian (bench_perturb.py): 170 x 170 patches
   o.particles = 30;
@@ -92,10 +92,11 @@ TEST_CASE("a large map at many particles gets its share of the extent; the large
   const core::RbpfParams k = firmware::slam_params(o, {}, 30.0);
   CHECK(k.patch_pool_size == 480 * 30 + (170 * 170 - 4096) * 30 / 40);
   CHECK(k.patch_pool_size > 24110);
-  // 80 particles would get more than the compile-time cap: the cap, which the arena holds.
+  // 80 particles: room for the 72010 measured on Killian, and the arena holds it.
   o.particles = 80;
   const core::RbpfParams p = firmware::slam_params(o, {}, 30.0);
-  CHECK(p.patch_pool_size == core::config::kMaxSlamPatches);
+  CHECK(p.patch_pool_size == 480 * 80 + (170 * 170 - 4096) * 80 / 40);
+  CHECK(p.patch_pool_size > 72010);
   CHECK(pool_and_tables(p) + firmware::kSlamArenaReserveBytes <= core::config::kArenaBytes);
   // The largest map at the most particles: 64 MiB of tables, the pool gets the rest.
   o.map_size_m = firmware::kMaxMapSizeM;

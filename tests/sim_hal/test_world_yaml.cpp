@@ -250,7 +250,7 @@ TEST_CASE("world yaml: a truncated file is an error, not a short value", "[world
              Catch::Contains("line 4: 'negate' has no value"));
 }
 
-TEST_CASE("world yaml: the first error is kept; input after finish is refused", "[world][yaml]") {
+TEST_CASE("world yaml: the first error is kept, input after finish is refused", "[world][yaml]") {
   MapYamlParser p;
   const std::string bad = "resolution: x\nresolution: y\n";
   CHECK(p.feed(bytes_of(bad), bad.size()) == ParseStatus::kError);
