@@ -15,73 +15,129 @@ static_assert(kLanes == 16, "with_lanes dispatches on 4, 8, 12 or 16 lanes");
 using Lanes = std::array<float, kLanes>;
 
 // The numerical kernels work on the first N lanes of a Lanes, N = bins rounded up to a multiple
-// of 4 (lanes past the bins are 0 or multiplied by 0), in fixed-width loops over local arrays:
-// the compiler vectorises those at -O2, and 11 bins cost 3 vectors, not 4.
+// of 4 (lanes past the bins are 0 or multiplied by 0), as N / 4 four-float vectors (GCC's vector
+// extension, which maps onto SSE or NEON) held in registers: 11 bins cost 3 vectors, not 4. Each
+// lane goes through the same float operations, in the same order, as in a loop over the lanes,
+// so the results are those of that loop to the last bit (no FMA: ISO C++ mode contracts none).
+// Written as loops over local arrays, GCC at -O2 kept the three vectors of a loop in memory and
+// did not unroll it: the two trial updates of a cell cost twice as much (measured, 40 m map).
+// The kernels are forced inline: out of line every argument went through memory.
+using V4 = float __attribute__((vector_size(16)));
+using U4 = std::uint32_t __attribute__((vector_size(16)));
+using I4 = std::int32_t __attribute__((vector_size(16)));
 
-// The kernels are forced inline: out of line (GCC's choice at -O2) every Lanes argument went
-// through memory, and lane_sum alone took a fifth of a decision's gain time (measured, 40 m map).
-
-// Four partial sums: a serial float sum is a chain of dependent adds the compiler may not
-// reorder on its own.
 template <std::size_t N>
-[[gnu::always_inline]] inline float lane_sum(const Lanes& x) {
-  std::array<float, 4> s{};
-  for (std::size_t j = 0; j < N; j += 4) {
-    for (std::size_t k = 0; k < 4; ++k) s[k] += x[j + k];
-  }
+struct Vecs {
+  static_assert(N % 4 == 0 && N >= 4 && N <= kLanes, "whole vectors of a Lanes");
+  V4 v[N / 4];
+};
+
+// Lanes 0 .. N-1 of `x`, which may be any float pointer (a cell's histogram is not aligned).
+template <std::size_t N>
+[[gnu::always_inline]] inline Vecs<N> load(const float* x) {
+  Vecs<N> out;
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) __builtin_memcpy(&out.v[j], x + 4 * j, sizeof(V4));
+  return out;
+}
+
+// Four partial sums, lane k of the vector holding x[k] + x[k + 4] + ...: a serial float sum is
+// a chain of dependent adds the compiler may not reorder on its own.
+template <std::size_t N>
+[[gnu::always_inline]] inline float lane_sum(const Vecs<N>& x) {
+  V4 s = V4{0.0f, 0.0f, 0.0f, 0.0f} + x.v[0];
+  #pragma GCC unroll 4
+  for (std::size_t j = 1; j < N / 4; ++j) s += x.v[j];
   return (s[0] + s[2]) + (s[1] + s[3]);
 }
 
 // x ln x of every lane, 0 for x = 0. The logarithm is Cephes' logf (~1e-7 relative error),
-// written out because std::log was most of the cost of an update and this loop vectorises.
+// written out because std::log was most of the cost of an update and this vectorises.
+[[gnu::always_inline]] inline V4 x_log_x(V4 x) {
+  // x = (1 + f) 2^e with 1 + f in [sqrt(1/2), sqrt(2)), which keeps the polynomial's argument
+  // small; integer arithmetic only (musl's logf reduction), so there is no branch.
+  const U4 bits = std::bit_cast<U4>(x);
+  const U4 offset = bits - 0x3F3504F3u;  // the bits of sqrt(1/2)
+  const V4 e = __builtin_convertvector(std::bit_cast<I4>(offset) >> 23, V4);
+  const V4 f = std::bit_cast<V4>(bits - (offset & 0xFF800000u)) - 1.0f;
+  const V4 z = f * f;
+  // ln(1 + f) = f - z / 2 + f z P(f); P in Estrin's scheme, a shorter dependency chain than Horner's.
+  const V4 p01 = 3.3333331174e-1f - 2.4999993993e-1f * f;
+  const V4 p23 = 2.0000714765e-1f - 1.6668057665e-1f * f;
+  const V4 p45 = 1.4249322787e-1f - 1.2420140846e-1f * f;
+  const V4 p67 = 1.1676998740e-1f - 1.1514610310e-1f * f;
+  const V4 z2 = z * z;
+  const V4 poly = (p01 + p23 * z) + z2 * ((p45 + p67 * z) + z2 * 7.0376836292e-2f);
+  // ln 2 = 0.693359375 - 2.12194440e-4: the first part is exact in float.
+  const V4 ln = f + (poly * f * z - 0.5f * z - 2.12194440e-4f * e) + 0.693359375f * e;
+  return x * ln;
+}
+
 template <std::size_t N>
-[[gnu::always_inline]] inline Lanes x_log_x(const Lanes& x) {
-  Lanes out;
-  for (std::size_t i = 0; i < N; ++i) {
-    // x = (1 + f) 2^e with 1 + f in [sqrt(1/2), sqrt(2)), which keeps the polynomial's argument
-    // small; integer arithmetic only (musl's logf reduction), so the loop has no branch.
-    const std::uint32_t bits = std::bit_cast<std::uint32_t>(x[i]);
-    const std::uint32_t offset = bits - 0x3F3504F3u;  // the bits of sqrt(1/2)
-    const float e = static_cast<float>(static_cast<std::int32_t>(offset) >> 23);
-    const float f = std::bit_cast<float>(bits - (offset & 0xFF800000u)) - 1.0f;
-    const float z = f * f;
-    // ln(1 + f) = f - z / 2 + f z P(f); P in Estrin's scheme, a shorter dependency chain than Horner's.
-    const float p01 = 3.3333331174e-1f - 2.4999993993e-1f * f;
-    const float p23 = 2.0000714765e-1f - 1.6668057665e-1f * f;
-    const float p45 = 1.4249322787e-1f - 1.2420140846e-1f * f;
-    const float p67 = 1.1676998740e-1f - 1.1514610310e-1f * f;
-    const float z2 = z * z;
-    const float poly = (p01 + p23 * z) + z2 * ((p45 + p67 * z) + z2 * 7.0376836292e-2f);
-    // ln 2 = 0.693359375 - 2.12194440e-4: the first part is exact in float.
-    const float ln = f + (poly * f * z - 0.5f * z - 2.12194440e-4f * e) + 0.693359375f * e;
-    out[i] = x[i] * ln;
+[[gnu::always_inline]] inline Vecs<N> x_log_x(const Vecs<N>& x) {
+  Vecs<N> out;
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) out.v[j] = x_log_x(x.v[j]);
+  return out;
+}
+
+// The likelihood (1 - u) gauss + u of every bin (0 past the bins), and the floor of every bin.
+template <std::size_t N>
+struct Likelihood {
+  Vecs<N> l, floor;
+};
+
+template <std::size_t N>
+[[gnu::always_inline]] inline Likelihood<N> likelihood(const Lanes& gauss, const Lanes& active, float u) {
+  const float w = 1.0f - u;
+  const Vecs<N> g = load<N>(gauss.data()), a = load<N>(active.data());
+  Likelihood<N> out;
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) {
+    out.l.v[j] = w * g.v[j] + u * a.v[j];
+    out.floor.v[j] = CoverageMap::kBinFloor * a.v[j];
   }
   return out;
 }
 
-// The posterior of `prior` under the likelihood (1 - u) gauss + u, with every bin held at the
-// floor, renormalised into `post`; its entropy into `entropy`. False (nothing written) when no
-// bin had any likelihood left, which only a tiny sigma with no uniform term can do.
-// `post` may be null: only the entropy is wanted (outlook()).
+// The posterior of `prior` under the likelihood, with every bin held at the floor, renormalised
+// into `post`; its entropy into `entropy`. False (nothing written) when no bin had any likelihood
+// left, which only a tiny sigma with no uniform term can do. `post` may be null: only the
+// entropy is wanted (outlook()).
 template <std::size_t N>
-[[gnu::always_inline]] inline bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, float u,
-                                             Lanes* post, float& entropy) {
-  const float w = 1.0f - u;
-  Lanes p;
-  for (std::size_t i = 0; i < N; ++i) p[i] = prior[i] * (w * gauss[i] + u * active[i]);
+[[gnu::always_inline]] inline bool posterior(const Vecs<N>& prior, const Likelihood<N>& like, Lanes* post,
+                                             float& entropy) {
+  Vecs<N> p;
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) p.v[j] = prior.v[j] * like.l.v[j];
   const float sum = lane_sum<N>(p);
   if (!(sum > 0.0f)) return false;
   const float inv_sum = 1.0f / sum;
-  for (std::size_t i = 0; i < N; ++i) p[i] = std::max(p[i] * inv_sum, CoverageMap::kBinFloor * active[i]);
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) {
+    // std::max(p, floor): the same answer for the finite, non-negative values here.
+    const V4 q = p.v[j] * inv_sum;
+    p.v[j] = q < like.floor.v[j] ? like.floor.v[j] : q;
+  }
   // The floor added total - 1 <= bins * 1e-6: the entropy of p / total is
   // ln(total) - sum p ln p / total, and ln(total) = total - 1 to within 1e-10.
   const float total = lane_sum<N>(p);
   const float inv_total = 1.0f / total;
   entropy = (total - 1.0f) - inv_total * lane_sum<N>(x_log_x<N>(p));
   if (post != nullptr) {
-    for (std::size_t i = 0; i < N; ++i) (*post)[i] = p[i] * inv_total;
+    #pragma GCC unroll 4
+    for (std::size_t j = 0; j < N / 4; ++j) {
+      const V4 q = p.v[j] * inv_total;
+      __builtin_memcpy(post->data() + 4 * j, &q, sizeof(V4));
+    }
   }
   return true;
+}
+
+template <std::size_t N>
+[[gnu::always_inline]] inline bool posterior(const float* prior, const Lanes& gauss, const Lanes& active, float u,
+                                             Lanes* post, float& entropy) {
+  return posterior<N>(load<N>(prior), likelihood<N>(gauss, active, u), post, entropy);
 }
 
 // The entropies after a 'passed' (gauss0) and an 'endpoint' (gauss1) observation, both from one
@@ -90,13 +146,17 @@ template <std::size_t N>
 template <std::size_t N>
 bool both_entropies(const float* prior, const Lanes& gauss0, const Lanes& gauss1, const Lanes& active, float u,
                     float& h0, float& h1) {
-  return posterior<N>(prior, gauss0, active, u, nullptr, h0) && posterior<N>(prior, gauss1, active, u, nullptr, h1);
+  const Vecs<N> cell = load<N>(prior);
+  return posterior<N>(cell, likelihood<N>(gauss0, active, u), nullptr, h0) &&
+         posterior<N>(cell, likelihood<N>(gauss1, active, u), nullptr, h1);
 }
 
 template <std::size_t N>
 [[gnu::always_inline]] inline float expected_coverage(const float* cell, const Lanes& coverage) {
-  Lanes m;
-  for (std::size_t i = 0; i < N; ++i) m[i] = cell[i] * coverage[i];
+  const Vecs<N> c = load<N>(cell), k = load<N>(coverage.data());
+  Vecs<N> m;
+  #pragma GCC unroll 4
+  for (std::size_t j = 0; j < N / 4; ++j) m.v[j] = c.v[j] * k.v[j];
   return lane_sum<N>(m);
 }
 
@@ -133,6 +193,9 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   entropy_ = {};
   observed_ = {};
   uniform_outlook_ = {};
+  tile_revision_ = {};
+  tiles_x_ = tiles_y_ = 0;
+  revision_ = 0;
   const bool valid = p.bins >= 2 && p.bins <= config::kMaxCoverageBins && std::isfinite(p.sigma) && p.sigma > 0.0 &&
                      p.uniform_base >= 0.0 && p.uniform_base <= 1.0 && p.uniform_per_m >= 0.0 &&
                      std::isfinite(p.uniform_per_m) && p.uniform_max >= 0.0 && p.uniform_max <= 1.0;
@@ -146,9 +209,14 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   std::span<float> entropy = arena.carve<float>(cells, kModule);
   std::span<std::uint8_t> observed = arena.carve<std::uint8_t>(cells, kModule);
   std::span<UniformOutlook> uniform_outlook = arena.carve<UniformOutlook>(kUniformOutlooks, kModule);
-  if (probs.empty() || entropy.empty() || observed.empty() || uniform_outlook.empty()) {
+  const int tiles_x = ((g.width - 1) >> kTileShift) + 1;
+  const int tiles_y = ((g.height - 1) >> kTileShift) + 1;
+  std::span<std::uint32_t> tile_revision =
+      arena.carve<std::uint32_t>(static_cast<std::size_t>(tiles_x) * static_cast<std::size_t>(tiles_y), kModule);
+  if (probs.empty() || entropy.empty() || observed.empty() || uniform_outlook.empty() || tile_revision.empty()) {
     return Status::kCapacityExceeded;
   }
+  std::fill(tile_revision.begin(), tile_revision.end(), 0u);
   std::fill(uniform_outlook.begin(), uniform_outlook.end(), UniformOutlook{kNoEntry, 0.0f, 0.0f});
 
   params_ = p;
@@ -163,6 +231,9 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   entropy_ = entropy;
   observed_ = observed;
   uniform_outlook_ = uniform_outlook;
+  tile_revision_ = tile_revision;
+  tiles_x_ = tiles_x;
+  tiles_y_ = tiles_y;
   active_ = {};
   coverage_ = {};
   for (std::size_t i = 0; i < bins; ++i) {
@@ -210,7 +281,7 @@ float CoverageMap::update(const float* cell, const Bins& gauss, float u, float* 
   if (!updated) {
     post = {};
     std::copy_n(cell, bins_, post.begin());
-    h = -lane_sum<kLanes>(x_log_x<kLanes>(post));
+    h = -lane_sum<kLanes>(x_log_x<kLanes>(load<kLanes>(post.data())));
   }
   std::copy_n(post.begin(), bins_, out);
   // Rounding must not make a cell look more uncertain than an unobserved one.
@@ -223,9 +294,26 @@ void CoverageMap::observe_at(CellIndex c, const Bins& gauss, double d) {
   float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
   entropy_[i] = update(cell, gauss, uniform_weight(d), cell);
   if (observed_[i] != UINT8_MAX) ++observed_[i];
+  tile_revision_[static_cast<std::size_t>(c.y >> kTileShift) * static_cast<std::size_t>(tiles_x_) +
+                 static_cast<std::size_t>(c.x >> kTileShift)] = revision_;
+}
+
+bool CoverageMap::unchanged_since(std::uint32_t revision, CellIndex lo, CellIndex hi) const {
+  if (revision_ == kMaxRevision || tiles_x_ == 0) return false;
+  if (revision >= revision_) return true;
+  const int x0 = std::max(lo.x, 0) >> kTileShift, x1 = std::min(hi.x, geometry_.width - 1) >> kTileShift;
+  const int y0 = std::max(lo.y, 0) >> kTileShift, y1 = std::min(hi.y, geometry_.height - 1) >> kTileShift;
+  for (int ty = y0; ty <= y1; ++ty) {
+    const std::uint32_t* row = tile_revision_.data() + static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_);
+    for (int tx = x0; tx <= x1; ++tx) {
+      if (row[tx] > revision) return false;
+    }
+  }
+  return true;
 }
 
 void CoverageMap::observe(CellIndex c, double observed_coverage, double distance_m) {
+  next_revision();
   Bins gauss;
   if (gaussian(observed_coverage, gauss)) observe_at(c, gauss, distance_m);
 }
@@ -238,6 +326,7 @@ double CoverageMap::entropy_after(CellIndex c, double observed_coverage, double 
 }
 
 void CoverageMap::integrate(const hal::LaserScan& scan, const Pose2& robot_pose, const BeamModelParams& beams) {
+  next_revision();
   const Pose2 sensor = compose(robot_pose, beams.laser_mount);
   const auto d = [&](CellIndex c) { return distance(geometry_, c, sensor.x, sensor.y); };
   last_counts_ = for_each_beam_cell(
@@ -288,6 +377,26 @@ CoverageMap::BeamOutlook CoverageMap::outlook(CellIndex c, double d) const {
   }
   entropies_after(cell, u, passed, endpoint);
   return {entropy_[i], ml_coverage(c), passed, endpoint};
+}
+
+float CoverageMap::entropy_after_at(const float* cell, const Bins& gauss, float u) const {
+  float h = 0.0f;
+  if (!with_lanes(lanes_, [&](auto n) { return posterior<n>(cell, gauss, active_, u, nullptr, h); })) {
+    Bins scratch;
+    return update(cell, gauss, u, scratch.data());
+  }
+  // update()'s clamp, so the value is entropies_after()'s.
+  return std::clamp(h, 0.0f, static_cast<float>(max_entropy_));
+}
+
+CoverageMap::BeamOutlook CoverageMap::beam_outlook(CellIndex c, double d) const {
+  if (!geometry_.contains(c) || !usable_distance(d) || observed_[index(c)] == 0) return outlook(c, d);
+  const std::size_t i = index(c);
+  const float* cell = probs_.data() + i * static_cast<std::size_t>(bins_);
+  const float u = uniform_weight(d);
+  const double ml = ml_coverage(c);
+  const double h = entropy_[i];
+  return {h, ml, ml < 1.0 ? entropy_after_at(cell, gauss_[0], u) : h, ml > 0.0 ? entropy_after_at(cell, gauss_[1], u) : h};
 }
 
 float CoverageMap::mean_of(const float* cell) const {

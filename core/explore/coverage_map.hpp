@@ -18,7 +18,8 @@
 //
 // Storage is carved once at init: bins floats per cell (contiguous), plus a cached entropy and a
 // saturating observation count per cell, so entropy() and observations() are O(1): 4 bins + 5
-// bytes per cell, 31 MB for 800 x 800 cells at 11 bins.
+// bytes per cell, 31 MB for 800 x 800 cells at 11 bins; and 4 bytes per 16 x 16 cells of change
+// tracking (40 KB there).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -83,6 +84,13 @@ class CoverageMap {
   // viewpoint: on the 40 m benchmark map 97 % of the unobserved cells walked hit the table. The
   // table is a memo, so outlook() stays const (single-threaded callers only).
   BeamOutlook outlook(CellIndex c, double distance_m) const;
+  // outlook() as a walking beam uses it (expected_information_gain): the beam ends in the cell
+  // with probability ml_coverage and passes it otherwise, so for an observed cell the entropy
+  // after an endpoint is taken only when ml_coverage > 0, the one after a pass only when
+  // ml_coverage < 1 (after which the beam stops); the other is the cell's entropy, a gain of 0
+  // that the walk multiplies by 0. Most cells a beam walks are believed free or occupied: one
+  // trial update instead of two.
+  BeamOutlook beam_outlook(CellIndex c, double distance_m) const;
 
   // A hint that outlook(c, ...) follows soon, for a cell inside the grid: starts loading what it
   // reads (a gain evaluation walks rays across rows, so nearly every histogram it reads is a
@@ -114,6 +122,23 @@ class CoverageMap {
   // The same values as the per-cell queries, without a call and a bounds check per value.
   void read_row(int y, int x0, int n, std::uint8_t* observations, float* entropy, float* mean) const;
 
+  // Change tracking for callers that keep what they computed from the map (the explorer's gain
+  // cache): every integrate() and observe() call is one revision, and each tile of 16 x 16 cells
+  // (kTileShift) remembers the last revision that updated one of its cells.
+  std::uint32_t revision() const { return revision_; }
+  // True when no cell of the box lo .. hi (inclusive, clamped to the grid) was updated after
+  // `revision`. Tile-grained, so a true answer is exact and a false one may be a neighbour's
+  // update. Always false once the revision counter has saturated (years of scans).
+  bool unchanged_since(std::uint32_t revision, CellIndex lo, CellIndex hi) const;
+  // The same for the one cell `c`, inside the grid: a test per cell a ray walks.
+  bool unchanged_since(std::uint32_t revision, CellIndex c) const {
+    if (revision_ == kMaxRevision || tile_revision_.empty()) return false;
+    return tile_revision_[static_cast<std::size_t>(c.y >> kTileShift) * static_cast<std::size_t>(tiles_x_) +
+                          static_cast<std::size_t>(c.x >> kTileShift)] <= revision;
+  }
+  static constexpr int kTileShift = 4;  // 16 x 16 cells: 0.8 m at 5 cm
+  static constexpr std::uint32_t kMaxRevision = 0xFFFFFFFFu;
+
   const GridGeometry& geometry() const { return geometry_; }
   int bins() const { return bins_; }
   const BeamCounts& last_counts() const { return last_counts_; }
@@ -135,6 +160,9 @@ class CoverageMap {
   float update(const float* cell, const Bins& gauss, float u, float* out) const;
   float mean_of(const float* cell) const;  // reads a full Bins width
   void observe_at(CellIndex c, const Bins& gauss, double distance_m);
+  void next_revision() {
+    if (revision_ != kMaxRevision) ++revision_;
+  }
 
   GridGeometry geometry_{};
   CoverageParams params_{};
@@ -147,6 +175,10 @@ class CoverageMap {
   std::span<float> probs_{};
   std::span<float> entropy_{};          // cells
   std::span<std::uint8_t> observed_{};  // cells
+  std::span<std::uint32_t> tile_revision_{};  // tiles_x_ * tiles_y_: the last revision that updated the tile
+  int tiles_x_ = 0;
+  int tiles_y_ = 0;
+  std::uint32_t revision_ = 0;
   // outlook() of an unobserved cell by the bits of u(d); u_bits = kNoEntry when empty.
   struct UniformOutlook {
     std::uint32_t u_bits;
@@ -158,6 +190,8 @@ class CoverageMap {
   std::span<UniformOutlook> uniform_outlook_{};
   // outlook()'s two entropies of a cell inside the grid at uniform weight u.
   void entropies_after(const float* cell, float u, float& passed, float& endpoint) const;
+  // One of them (gauss_[0] or gauss_[1]), with the same bits.
+  float entropy_after_at(const float* cell, const Bins& gauss, float u) const;
   // Gaussian density of each bin for the two observations a laser makes (coverage 0 and 1), so
   // the per-cell update of integrate() needs no exp. Lanes past bins_ are 0 in all three.
   Bins gauss_[2]{};

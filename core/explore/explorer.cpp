@@ -53,6 +53,7 @@ Status Explorer::init(Arena& arena, const GridGeometry& geometry, const ExploreP
   explored_grid_ = {plan_.width, plan_.height, plan_.resolution, explored_cells_};
   if ((s = cost_map_.init(arena, plan_cells)) != Status::kOk) return s;
   if ((s = travel_.init(arena, plan_cells)) != Status::kOk) return s;
+  if (needs_gain(params.selection.strategy) && (s = gain_cache_.init(arena, params.gain.rays)) != Status::kOk) return s;
   return frontiers_.init(arena, plan_cells);
 }
 
@@ -213,7 +214,8 @@ void Explorer::run_phase(const Pose2& pose) {
     case Phase::kGains:
       for (int i = 0; i < params_.gains_per_step && next_gain_ < candidates_.size(); ++i, ++next_gain_) {
         Candidate& c = candidates_[next_gain_];
-        c.gain = expected_information_gain(coverage_, c.x, c.y, params_.gain);
+        // The viewpoint is the centre of c.cell: the record's evaluation was at the same point.
+        c.gain = expected_information_gain(coverage_, c.x, c.y, params_.gain, &gain_cache_.record(c.cell));
       }
       if (next_gain_ >= candidates_.size()) phase_ = Phase::kChoose;
       return;

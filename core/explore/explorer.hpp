@@ -23,6 +23,7 @@
 #include "core/control/path_progress.hpp"
 #include "core/control/waypoint_follower.hpp"
 #include "core/explore/coverage_map.hpp"
+#include "core/explore/gain_cache.hpp"
 #include "core/explore/information_gain.hpp"
 #include "core/explore/viewpoint_selection.hpp"
 #include "core/memory/arena.hpp"
@@ -239,6 +240,7 @@ class Explorer {
   TravelCost travel_;
   FrontierFinder frontiers_;
   FixedVector<Candidate, config::kMaxExploreCandidates> candidates_;
+  GainCache gain_cache_;
   int frontier_of_[config::kMaxExploreCandidates]{};  // the frontier cell each candidate views
   PlanPath path_cells_;
   FixedVector<Waypoint, config::kMaxWaypoints> path_;

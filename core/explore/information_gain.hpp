@@ -25,9 +25,18 @@
 // can come out slightly negative; it is clamped at 0, since a scan cannot be expected to cost
 // information.
 //
-// No allocation: the cost is O(cells walked) per ray, one CoverageMap::outlook() (two trial
-// updates of the cell's histogram) per walked cell; a ray through well-known free space walks
-// the whole max_range.
+// No allocation: the cost is O(cells walked) per ray, one CoverageMap::beam_outlook() (one or
+// two trial updates of the cell's histogram) per walked cell; a ray through well-known free
+// space walks the whole max_range.
+//
+// A ray's value depends only on the contents of the cells it read (the walk stops where those
+// contents say), so an evaluation can leave a GainRecord for the next one at the same viewpoint:
+// a ray none of whose cells changed since (CoverageMap::unchanged_since) keeps its value, and
+// the sum over the rays is taken again in the same order, so the result is the same double as
+// a full evaluation's. Checking a ray walks its cells without taking their outlooks.
+#include <cstdint>
+#include <span>
+
 #include "core/explore/coverage_map.hpp"
 
 namespace core {
@@ -37,7 +46,29 @@ struct GainParams {
   double max_range = 8.0; // m
 };
 
+// Cells x in lo.x .. hi.x, y in lo.y .. hi.y; empty when lo > hi.
+struct CellBox {
+  CellIndex lo{1, 1};
+  CellIndex hi{0, 0};
+};
+
+// What an evaluation at one viewpoint read, for the next evaluation there with the same
+// parameters. The storage is the owner's (GainCache): one entry per ray in each span.
+struct GainRecord {
+  static constexpr std::uint16_t kUnknownCells = 0xFFFF;  // a ray that read more cells than fit
+  bool valid = false;          // false: no evaluation recorded (or for other parameters)
+  std::uint32_t revision = 0;  // CoverageMap::revision() at the evaluation
+  double total = 0.0;          // the gain it returned
+  CellBox read{};              // every cell its rays read lies in this box
+  std::span<double> ray_gain{};
+  std::span<std::uint16_t> ray_cells{};  // cells each ray read, the viewpoint's first
+};
+
 // Nats. 0 for a viewpoint outside the map, non-finite coordinates, or rays <= 0 / max_range <= 0.
-double expected_information_gain(const CoverageMap& map, double x, double y, const GainParams& params);
+// `record` (optional): a previous evaluation at this viewpoint with these parameters, or one
+// with valid = false; replaced by this evaluation's (left invalid when it has fewer entries than
+// rays).
+double expected_information_gain(const CoverageMap& map, double x, double y, const GainParams& params,
+                                 GainRecord* record = nullptr);
 
 }  // namespace core

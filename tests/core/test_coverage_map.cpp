@@ -1,8 +1,12 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "core/explore/coverage_map.hpp"
@@ -344,4 +348,150 @@ TEST_CASE("with the default model a cell seen once stays above the 1-nat thresho
       CHECK(f.map.entropy({1, 1}) < 1.0);
     }
   }
+}
+
+namespace {
+// The update and its entropy as the map computed them before its kernels were written in vectors
+// (a loop over the lanes, lanes past the bins multiplied by 0): the vector kernels must give these
+// bits, so that decisions do not change.
+struct LaneReference {
+  using Lanes = std::array<float, core::config::kMaxCoverageBins>;
+  int bins;
+  Lanes active{}, gauss0{}, gauss1{};
+  float h_max;
+  core::CoverageParams p;
+
+  explicit LaneReference(const core::CoverageParams& params)
+      : bins(params.bins), h_max(static_cast<float>(std::log(params.bins))), p(params) {
+    const double norm = 1.0 / (p.sigma * std::sqrt(2.0 * std::numbers::pi));
+    for (int i = 0; i < bins; ++i) {
+      active[static_cast<std::size_t>(i)] = 1.0f;
+      const float c = static_cast<float>(static_cast<double>(i) / static_cast<double>(bins - 1));
+      for (const int obs : {0, 1}) {
+        const double dc = static_cast<double>(c) - obs;
+        (obs == 0 ? gauss0 : gauss1)[static_cast<std::size_t>(i)] =
+            static_cast<float>(norm * std::exp(-dc * dc / (2.0 * p.sigma * p.sigma)));
+      }
+    }
+  }
+
+  static float lane_sum(const Lanes& x, std::size_t n) {
+    std::array<float, 4> s{};
+    for (std::size_t j = 0; j < n; j += 4) {
+      for (std::size_t k = 0; k < 4; ++k) s[k] += x[j + k];
+    }
+    return (s[0] + s[2]) + (s[1] + s[3]);
+  }
+
+  static float x_log_x(float x) {
+    const auto bits = std::bit_cast<std::uint32_t>(x);
+    const std::uint32_t offset = bits - 0x3F3504F3u;
+    const float e = static_cast<float>(static_cast<std::int32_t>(offset) >> 23);
+    const float f = std::bit_cast<float>(bits - (offset & 0xFF800000u)) - 1.0f;
+    const float z = f * f;
+    const float p01 = 3.3333331174e-1f - 2.4999993993e-1f * f;
+    const float p23 = 2.0000714765e-1f - 1.6668057665e-1f * f;
+    const float p45 = 1.4249322787e-1f - 1.2420140846e-1f * f;
+    const float p67 = 1.1676998740e-1f - 1.1514610310e-1f * f;
+    const float z2 = z * z;
+    const float poly = (p01 + p23 * z) + z2 * ((p45 + p67 * z) + z2 * 7.0376836292e-2f);
+    const float ln = f + (poly * f * z - 0.5f * z - 2.12194440e-4f * e) + 0.693359375f * e;
+    return x * ln;
+  }
+
+  // The clamped entropy after observing coverage 0 or 1 at distance d; `post` gets the posterior.
+  float update(const Lanes& prior, int obs, double d, Lanes& post) const {
+    const std::size_t n = (static_cast<std::size_t>(bins) + 3) / 4 * 4;
+    const Lanes& gauss = obs == 0 ? gauss0 : gauss1;
+    const auto u = static_cast<float>(std::min(p.uniform_max, p.uniform_base + p.uniform_per_m * d));
+    const float w = 1.0f - u;
+    Lanes q{};
+    for (std::size_t i = 0; i < n; ++i) q[i] = prior[i] * (w * gauss[i] + u * active[i]);
+    const float inv_sum = 1.0f / lane_sum(q, n);
+    for (std::size_t i = 0; i < n; ++i) q[i] = std::max(q[i] * inv_sum, core::CoverageMap::kBinFloor * active[i]);
+    const float total = lane_sum(q, n);
+    const float inv_total = 1.0f / total;
+    Lanes xl{};
+    for (std::size_t i = 0; i < n; ++i) xl[i] = x_log_x(q[i]);
+    const float h = (total - 1.0f) - inv_total * lane_sum(xl, n);
+    post = {};
+    for (std::size_t i = 0; i < static_cast<std::size_t>(bins); ++i) post[i] = q[i] * inv_total;
+    return std::clamp(h, 0.0f, h_max);
+  }
+};
+}  // namespace
+
+TEST_CASE("the vector kernels give the bits of a loop over the lanes, at every bin count", "[coverage]") {
+  // 2 .. 16 bins: 4, 8, 12 and 16 lanes, with the lanes past the bins read from the next cell.
+  for (int bins = 2; bins <= core::config::kMaxCoverageBins; ++bins) {
+    INFO("bins " << bins);
+    Fixture f(bins);
+    core::CoverageParams params;
+    params.bins = bins;
+    const LaneReference ref(params);
+    std::mt19937 rng(static_cast<unsigned>(bins));
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (int cell = 0; cell < 40; ++cell) {
+      const core::CellIndex c{cell % 8, cell / 8};
+      LaneReference::Lanes h{};
+      for (int i = 0; i < bins; ++i) h[static_cast<std::size_t>(i)] = 1.0f / static_cast<float>(bins);
+      const int times = cell % 7;  // 0: the initial histogram, memoised by outlook()
+      for (int k = 0; k < times; ++k) {
+        const int obs = uni(rng) < 0.3 ? 1 : 0;
+        const double d = 10.0 * uni(rng);
+        LaneReference::Lanes post;
+        const float expected_h = ref.update(h, obs, d, post);
+        f.map.observe(c, obs, d);
+        h = post;
+        CHECK(static_cast<float>(f.map.entropy(c)) == expected_h);
+        const std::span<const float> got = f.map.histogram(c);
+        CHECK(std::equal(got.begin(), got.end(), h.begin()));
+      }
+      for (const double d : {0.0, 0.3, 2.71, 7.9, 30.0}) {
+        LaneReference::Lanes scratch;
+        const core::CoverageMap::BeamOutlook o = f.map.outlook(c, d);
+        CHECK(static_cast<float>(o.entropy_passed) == ref.update(h, 0, d, scratch));
+        CHECK(static_cast<float>(o.entropy_endpoint) == ref.update(h, 1, d, scratch));
+      }
+    }
+  }
+}
+
+TEST_CASE("change tracking: a revision per update call, and a box unchanged until one of its cells is updated",
+          "[coverage]") {
+  Fixture f(11);
+  const std::uint32_t r0 = f.map.revision();
+  CHECK(f.map.unchanged_since(r0, {0, 0}, {63, 63}));
+  f.map.observe({40, 10}, 0.0, 1.0);
+  const std::uint32_t r1 = f.map.revision();
+  CHECK(r1 == r0 + 1);
+  CHECK_FALSE(f.map.unchanged_since(r0, {0, 0}, {63, 63}));
+  CHECK_FALSE(f.map.unchanged_since(r0, {40, 10}, {40, 10}));
+  CHECK_FALSE(f.map.unchanged_since(r0, core::CellIndex{40, 10}));
+  CHECK(f.map.unchanged_since(r1, {0, 0}, {63, 63}));
+  CHECK(f.map.unchanged_since(r1, core::CellIndex{40, 10}));
+  // Far from the update (another tile): unchanged since before it.
+  CHECK(f.map.unchanged_since(r0, {0, 32}, {20, 63}));
+  CHECK(f.map.unchanged_since(r0, core::CellIndex{5, 50}));
+  // A box reaching past the grid is clamped to it.
+  CHECK(f.map.unchanged_since(r0, {-100, 40}, {1000, 1000}));
+  CHECK_FALSE(f.map.unchanged_since(r0, {-100, -100}, {1000, 1000}));
+  // An ignored observation (outside the grid) still counts as a call: a conservative answer.
+  f.map.observe({-1, 3}, 0.0, 1.0);
+  CHECK(f.map.revision() == r1 + 1);
+  CHECK(f.map.unchanged_since(r1, {0, 0}, {63, 63}));
+  // A scan is one revision, however many cells it updates.
+  hal::LaserScan scan{};
+  scan.angle_min = 0.0f;
+  scan.angle_increment = 0.01f;
+  scan.range_max = 10.0f;
+  scan.beam_count = 3;
+  for (std::size_t i = 0; i < 3; ++i) {
+    scan.ranges[i] = 1.0f;
+    scan.valid[i] = 1;
+  }
+  const std::uint32_t r2 = f.map.revision();
+  f.map.integrate(scan, core::Pose2{}, core::BeamModelParams{});
+  CHECK(f.map.revision() == r2 + 1);
+  CHECK_FALSE(f.map.unchanged_since(r2, core::CellIndex{32, 32}));  // the sensor's cell, passed
 }

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <deque>
 #include <random>
 #include <utility>
 #include <vector>
 
+#include "core/explore/gain_cache.hpp"
 #include "core/explore/information_gain.hpp"
 #include "core/grid/ray_trace.hpp"
 #include "firmware/alloc/alloc_counter.hpp"
@@ -221,4 +224,113 @@ TEST_CASE("an unobserved cell's outlook, memoised by distance, is entropy_after'
       }
     }
   }
+}
+
+namespace {
+// Storage for one GainRecord, as GainCache carves it.
+struct OwnedRecord {
+  std::vector<double> gains;
+  std::vector<std::uint16_t> cells;
+  core::GainRecord record;
+  explicit OwnedRecord(int rays) : gains(static_cast<std::size_t>(rays)), cells(static_cast<std::size_t>(rays)) {
+    record.ray_gain = gains;
+    record.ray_cells = cells;
+  }
+  OwnedRecord(const OwnedRecord&) = delete;  // the record points into this one's vectors
+  OwnedRecord& operator=(const OwnedRecord&) = delete;
+};
+}  // namespace
+
+TEST_CASE("an evaluation from a record gives a full evaluation's bits while the map changes", "[info_gain]") {
+  // Walls, free space, uncertain and unknown cells; then rounds of small scattered updates, some
+  // on the viewpoints' rays and some far from them, as the scans between two decisions are.
+  const core::GridGeometry g{0.0, 0.0, 0.05, 400, 400};
+  Fixture f(g, core::CoverageParams{});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  for (int y = 0; y < g.height; ++y) {
+    for (int x = 0; x < g.width; ++x) {
+      if (x == 200 && (y < 150 || y > 190)) {
+        for (int i = 0; i < 3; ++i) f.map.observe({x, y}, 1.0, 2.0);
+      } else if (x < 180 && uni(rng) < 0.8) {
+        const int times = uni(rng) < 0.3 ? 1 : 3;
+        for (int i = 0; i < times; ++i) f.map.observe({x, y}, 0.0, 1.0 + 5.0 * uni(rng));
+      }
+    }
+  }
+  const core::GainParams p{36, 8.0};
+  std::vector<std::pair<double, double>> viewpoints;
+  for (int i = 0; i < 12; ++i) viewpoints.emplace_back(1.0 + 18.0 * uni(rng), 1.0 + 18.0 * uni(rng));
+  std::deque<OwnedRecord> records;
+  for (std::size_t v = 0; v < viewpoints.size(); ++v) records.emplace_back(p.rays);
+  for (int round = 0; round < 8; ++round) {
+    INFO("round " << round);
+    for (std::size_t v = 0; v < viewpoints.size(); ++v) {
+      const auto [x, y] = viewpoints[v];
+      const double full = core::expected_information_gain(f.map, x, y, p);
+      CHECK(core::expected_information_gain(f.map, x, y, p, &records[v].record) == full);
+      CHECK(records[v].record.valid);
+      CHECK(records[v].record.total == full);
+      CHECK(records[v].record.revision == f.map.revision());
+    }
+    // A few discs of updates: cells on some viewpoints' rays change, most rays keep their cells.
+    for (int k = 0; k < 3; ++k) {
+      const int cx = static_cast<int>(uni(rng) * g.width), cy = static_cast<int>(uni(rng) * g.height);
+      for (int y = cy - 6; y <= cy + 6; ++y) {
+        for (int x = cx - 6; x <= cx + 6; ++x) f.map.observe({x, y}, uni(rng) < 0.2 ? 1.0 : 0.0, 3.0);
+      }
+    }
+    // And one update of a single cell next to a viewpoint, which one of its rays reads.
+    const auto [vx, vy] = viewpoints[static_cast<std::size_t>(round) % viewpoints.size()];
+    f.map.observe(g.cell_of(vx + 0.3, vy), 1.0, 0.3);
+  }
+}
+
+TEST_CASE("a record is kept only with room for every ray, and an invalid one is not used", "[info_gain]") {
+  const core::GridGeometry g{0.0, 0.0, 0.05, 200, 200};
+  Fixture f(g, core::CoverageParams{});
+  f.map.observe({60, 60}, 1.0, 1.0);
+  const core::GainParams p{36, 8.0};
+  const double full = core::expected_information_gain(f.map, 3.0, 3.0, p);
+  OwnedRecord small(35);
+  CHECK(core::expected_information_gain(f.map, 3.0, 3.0, p, &small.record) == full);
+  CHECK_FALSE(small.record.valid);
+  // A record marked invalid holds garbage: it must not be read.
+  OwnedRecord r(36);
+  std::fill(r.gains.begin(), r.gains.end(), 1e9);
+  std::fill(r.cells.begin(), r.cells.end(), std::uint16_t{1});
+  r.record.revision = f.map.revision();
+  r.record.read = {{0, 0}, {199, 199}};
+  r.record.total = 1e9;
+  CHECK(core::expected_information_gain(f.map, 3.0, 3.0, p, &r.record) == full);
+  CHECK(r.record.valid);
+  // Off the map, or without rays: 0, and nothing recorded.
+  CHECK(core::expected_information_gain(f.map, -1.0, 3.0, p, &r.record) == 0.0);
+  CHECK_FALSE(r.record.valid);
+}
+
+TEST_CASE("the gain cache hands back a viewpoint's record and makes room for new ones", "[info_gain]") {
+  std::vector<std::byte> buffer(std::size_t{4} << 20);
+  core::Arena arena{buffer};
+  core::GainCache cache;
+  REQUIRE(cache.init(arena, 36) == core::Status::kOk);
+  const core::GridGeometry g{0.0, 0.0, 0.05, 200, 200};
+  Fixture f(g, core::CoverageParams{});
+  const core::GainParams p{36, 8.0};
+  const double gain = core::expected_information_gain(f.map, 3.0, 3.0, p, &cache.record(7));
+  CHECK(cache.record(7).valid);
+  CHECK(cache.record(7).total == gain);
+  CHECK_FALSE(cache.record(8).valid);
+  // Far more viewpoints than records: every record handed out has room for the rays.
+  for (int cell = 0; cell < static_cast<int>(3 * core::GainCache::kRecords); ++cell) {
+    core::GainRecord& r = cache.record(cell);
+    CHECK(r.ray_gain.size() == 36);
+    r.valid = true;
+  }
+  cache.clear();
+  CHECK_FALSE(cache.record(7).valid);
+  // Before init, or for a negative cell: a record without room, never kept.
+  core::GainCache none;
+  CHECK(none.record(3).ray_gain.empty());
+  CHECK(cache.record(-1).ray_gain.empty());
 }
