@@ -24,17 +24,16 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   // 361-beam scans, so 480 per particle leaves a margin. The 30-particle default
   // keeps the default pool (14500, under 64 MiB reserved); larger filters get what they need, up
   // to the compile-time cap.
-  // A map larger than the default holds more of the building: three quarters of the extra
-  // extent's patches on top at 30 particles, in proportion to the particle count. Each lineage
-  // keeps its own copies of the long stretches since it last merged with the others: MIT
-  // Killian on its 272 m map peaked at 24110 patches with 30 particles (observation gain 3,
-  // which resamples less often than 1 did), where a quarter (20601 patches) refused 313-1324 of
-  // its 1574-1814 updates. The default extent adds nothing.
+  // A map larger than the default holds more of the building, and how many patches the
+  // lineages keep apart on it (each its own copies of the long stretches since it last merged
+  // with the others) is not known before the run: MIT Killian on its 272 m map peaked at 24110
+  // patches with 30 particles and above 88008 with 80 (observation gain 3). Such a map gets the
+  // compile-time cap, then what the arena holds (below); the pool's cells are touched only as
+  // they are used. The default extent keeps the sizes above.
   const std::size_t map_patches = static_cast<std::size_t>(patches) * static_cast<std::size_t>(patches);
   const std::size_t default_patches =
       static_cast<std::size_t>(core::config::kDefaultMapPatchesPerAxis) * core::config::kDefaultMapPatchesPerAxis;
-  const std::size_t extra = map_patches > default_patches ? (map_patches - default_patches) * p.particles / 40 : 0;
-  const std::size_t wanted = 480 * p.particles + extra;
+  const std::size_t wanted = map_patches > default_patches ? core::config::kMaxSlamPatches : 480 * p.particles;
   if (wanted > p.patch_pool_size) p.patch_pool_size = std::min(wanted, core::config::kMaxSlamPatches);
   // Each particle carves two patch-handle tables of the map's extent (4 bytes per patch): 0.9 MiB
   // at the default 30 particles and 102.4 m, 17.6 MiB at 80 particles and 272 m, 64 MiB at 128

@@ -72,8 +72,8 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
     CHECK(inside(p.map_geometry, start.x + dx, start.y + dy));
   }
   CHECK_FALSE(inside(p.map_geometry, start.x + 151.0, start.y));
-  // 480 per particle plus three quarters of the patches beyond the default extent's 4096.
-  CHECK(p.patch_pool_size == 480 * 30 + (188 * 188 - 4096) * 3 / 4);
+  // A map larger than the default: the compile-time cap (the arena holds it at 30 particles).
+  CHECK(p.patch_pool_size == core::config::kMaxSlamPatches);
 
   o.map_centre = std::make_pair(-96.0, 38.0);
   const core::RbpfParams q = firmware::slam_params(o, start, 30.0);
@@ -83,20 +83,16 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
   CHECK(inside(q.map_geometry, 20.5, -65.0));
 }
 
-TEST_CASE("a large map at many particles gets its share of the extent, the largest shrinks the pool to what the arena holds", "[map_extent]") {
+TEST_CASE("a large map gets the pool's cap, the largest at the most particles shrinks the pool to what the arena holds", "[map_extent]") {
   firmware::Options o;
   o.map_size_m = 272.0;  // MIT Killian (bench_perturb.py): 170 x 170 patches
+  // 30 and 80 particles: the cap, room for the 24110 and the more than 88008 patches measured
+  // on Killian, and the arena holds it beside the tables.
   o.particles = 30;
-  // 480 per particle and the extra extent's patches in proportion to 30 of 40 particles: room
-  // for the 24110 measured on Killian at 30 particles.
-  const core::RbpfParams k = firmware::slam_params(o, {}, 30.0);
-  CHECK(k.patch_pool_size == 480 * 30 + (170 * 170 - 4096) * 30 / 40);
-  CHECK(k.patch_pool_size > 24110);
-  // 80 particles: room for the 72010 measured on Killian, and the arena holds it.
+  CHECK(firmware::slam_params(o, {}, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
   o.particles = 80;
   const core::RbpfParams p = firmware::slam_params(o, {}, 30.0);
-  CHECK(p.patch_pool_size == 480 * 80 + (170 * 170 - 4096) * 80 / 40);
-  CHECK(p.patch_pool_size > 72010);
+  CHECK(p.patch_pool_size == core::config::kMaxSlamPatches);
   CHECK(pool_and_tables(p) + firmware::kSlamArenaReserveBytes <= core::config::kArenaBytes);
   // The largest map at the most particles: 64 MiB of tables, the pool gets the rest.
   o.map_size_m = firmware::kMaxMapSizeM;
