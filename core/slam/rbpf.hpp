@@ -165,10 +165,10 @@ class Rbpf {
   // The motion since the last update as the filter believes it: up to the last gated scan whose
   // match fixed the pose, that match; odometry from there.
   Pose2 motion_since_update(const Pose2& odometry) const;
-  // Matches a gated scan against the best particle's map; on success records the fix and returns
-  // true with `moved` (the matched motion since the last update).
   // Whether `mode` lies within the odometry error's bound around `from` moved by u.
   bool plausible(const Pose2& from, const OdometryDelta& u, const Pose2& mode) const;
+  // Matches a gated scan against the best particle's map; on success records the fix and returns
+  // true with `moved` (the matched motion since the last update).
   bool match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
   // Appends a scan skipped by the gating to the gated log (a refused update logs nothing).

@@ -24,16 +24,19 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   // 361-beam scans, so 480 per particle leaves a margin. The 30-particle default
   // keeps the default pool (14500, under 64 MiB reserved); larger filters get what they need, up
   // to the compile-time cap.
-  // A map larger than the default holds more of the building, and how many patches the
-  // lineages keep apart on it (each its own copies of the long stretches since it last merged
-  // with the others) is not known before the run: MIT Killian on its 272 m map peaked at 24110
-  // patches with 30 particles and above 88008 with 80 (observation gain 3). Such a map gets the
-  // compile-time cap, then what the arena holds (below); the pool's cells are touched only as
-  // they are used. The default extent keeps the sizes above.
+  // A map larger than the default holds more of the building, and the lineages keep their own
+  // copies of the long stretches since they last merged: the patches needed grow with the extra
+  // extent and faster than the particle count. MIT Killian on its 272 m map peaked at 24119
+  // patches with 30 particles and 72010-103044 with 80 (observation gain 3). So the extra
+  // extent's patches times (particles / 40) x (particles / 30): three quarters of them at 30
+  // particles (33003 on Killian), the cap at 80. The pool is carved and zeroed at init, so what
+  // it reserves is resident. The default extent adds nothing.
   const std::size_t map_patches = static_cast<std::size_t>(patches) * static_cast<std::size_t>(patches);
   const std::size_t default_patches =
       static_cast<std::size_t>(core::config::kDefaultMapPatchesPerAxis) * core::config::kDefaultMapPatchesPerAxis;
-  const std::size_t wanted = map_patches > default_patches ? core::config::kMaxSlamPatches : 480 * p.particles;
+  const std::size_t extra =
+      map_patches > default_patches ? (map_patches - default_patches) * p.particles * p.particles / 1200 : 0;
+  const std::size_t wanted = 480 * p.particles + extra;
   if (wanted > p.patch_pool_size) p.patch_pool_size = std::min(wanted, core::config::kMaxSlamPatches);
   // Each particle carves two patch-handle tables of the map's extent (4 bytes per patch): 0.9 MiB
   // at the default 30 particles and 102.4 m, 17.6 MiB at 80 particles and 272 m, 64 MiB at 128

@@ -72,8 +72,9 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
     CHECK(inside(p.map_geometry, start.x + dx, start.y + dy));
   }
   CHECK_FALSE(inside(p.map_geometry, start.x + 151.0, start.y));
-  // A map larger than the default: the compile-time cap (the arena holds it at 30 particles).
-  CHECK(p.patch_pool_size == core::config::kMaxSlamPatches);
+  // 480 per particle plus three quarters of the patches beyond the default extent's 4096 (at 30
+  // particles: (30 / 40) x (30 / 30)).
+  CHECK(p.patch_pool_size == 480 * 30 + (188 * 188 - 4096) * 3 / 4);
 
   o.map_centre = std::make_pair(-96.0, 38.0);
   const core::RbpfParams q = firmware::slam_params(o, start, 30.0);
@@ -83,13 +84,15 @@ TEST_CASE("a larger map (--map-size) is centred on the start, a pose 60 m away l
   CHECK(inside(q.map_geometry, 20.5, -65.0));
 }
 
-TEST_CASE("a large map gets the pool's cap, the largest at the most particles shrinks the pool to what the arena holds", "[map_extent]") {
+TEST_CASE("a large map gets more patches the more particles, the largest at the most particles shrinks the pool to what the arena holds", "[map_extent]") {
   firmware::Options o;
   o.map_size_m = 272.0;  // MIT Killian (bench_perturb.py): 170 x 170 patches
-  // 30 and 80 particles: the cap, room for the 24110 and the more than 88008 patches measured
-  // on Killian, and the arena holds it beside the tables.
+  // 30 particles: room for the 24119 patches measured on Killian; 80: the cap, room for the
+  // 103044 measured, and the arena holds it beside the tables.
   o.particles = 30;
-  CHECK(firmware::slam_params(o, {}, 30.0).patch_pool_size == core::config::kMaxSlamPatches);
+  const core::RbpfParams k = firmware::slam_params(o, {}, 30.0);
+  CHECK(k.patch_pool_size == 480 * 30 + (170 * 170 - 4096) * 30 * 30 / 1200);
+  CHECK(k.patch_pool_size > 24119);
   o.particles = 80;
   const core::RbpfParams p = firmware::slam_params(o, {}, 30.0);
   CHECK(p.patch_pool_size == core::config::kMaxSlamPatches);
