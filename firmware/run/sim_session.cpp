@@ -26,7 +26,9 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
     return "the start pose collides with a wall (robot radius " + std::to_string(rc.base.robot_radius) + " m)";
   }
   // One entry per scan of the run (and a few spare), reserved now: the loop allocates nothing.
-  truth_.reserve(static_cast<std::size_t>(sim_duration_s(o) * rc.laser.rate_hz) + 4);
+  // At most kMaxTruthPoses (32 MiB, 29 h at 10 Hz): a longer run counts the rest as dropped.
+  const double scans = sim_duration_s(o) * rc.laser.rate_hz + 4.0;
+  truth_.reserve(scans < static_cast<double>(kMaxTruthPoses) ? static_cast<std::size_t>(scans) : kMaxTruthPoses);
   record_truth();
   for (const EStopPress& p : o.estop_presses) {
     if (!robot_.estop().add_press(hal::from_seconds(p.start_s), hal::from_seconds(p.start_s + p.duration_s))) {

@@ -43,6 +43,7 @@ class SimSession {
 
   // The true pose at every scan's stamp (truth.txt), up to the capacity reserved at init for
   // the run's duration; scans beyond it are counted.
+  static constexpr std::size_t kMaxTruthPoses = std::size_t{1} << 20;
   std::span<const core::StampedPose> truth() const { return truth_; }
   std::uint64_t truth_dropped() const { return truth_dropped_; }
 
