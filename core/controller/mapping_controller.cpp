@@ -205,15 +205,22 @@ bool MappingController::scan_blocks(const hal::DriveCommand& wanted) {
   return true;
 }
 
+EscapeOutput MappingController::step_escape(hal::TimeUs now, double dt) {
+  EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);
+  if (e.status == EscapeStatus::kRunning && !e.halt) {
+    e.command = limiter_.limit(e.command, dt);
+    return e;
+  }
+  limiter_.reset();
+  if (e.status == EscapeStatus::kRunning) ++stats_.collision_stops;  // its drive was blocked
+  e.command = {now, 0.0, 0.0};
+  return e;
+}
+
 hal::DriveCommand MappingController::tour_command(hal::TimeUs now, double dt) {
   escape_.note_pose(pose_);
-  if (escape_.active()) {
-    const EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);
-    if (e.status == EscapeStatus::kRunning && !e.halt) return limiter_.limit(e.command, dt);
-    limiter_.reset();
-    if (e.status == EscapeStatus::kRunning) ++stats_.collision_stops;
-    return {now, 0.0, 0.0};  // succeeded or failed: the next cycle heads for the waypoint again
-  }
+  // Succeeded or failed, the next cycle heads for the waypoint again.
+  if (escape_.active()) return step_escape(now, dt).command;
   const hal::DriveCommand wanted = limiter_.limit(follower_.command(pose_, now), dt);
   if (!scan_blocks(wanted)) {
     tour_blocked_since_ = kNotBlocked;
@@ -246,15 +253,12 @@ hal::DriveCommand MappingController::explore_command(hal::TimeUs now, double dt)
     if (explorer_.state() == ExploreState::kDeciding) return limiter_.limit({now, 0.0, 0.0}, dt);
   }
   if (escape_.active()) {
-    const EscapeOutput e = escape_.step(now, pose_, scan_, config_.beams.laser_mount);
-    if (e.status == EscapeStatus::kRunning && !e.halt) return limiter_.limit(e.command, dt);
-    limiter_.reset();
-    if (e.status == EscapeStatus::kRunning) ++stats_.collision_stops;  // its drive was blocked
+    const EscapeOutput e = step_escape(now, dt);
     // Out of the clearance: a new plan from here, the robot standing meanwhile (the old path
     // leaves from the pose it escaped). A failed escape leaves the behaviour below: re-plan.
     if (e.status == EscapeStatus::kSucceeded) replan_ = hold_for_plan_ = true;
     if (e.status == EscapeStatus::kFailed) blocked_ = true;
-    return {now, 0.0, 0.0};
+    return e.command;
   }
   // Deciding with no path left to follow, or waiting for the decision after an escape: rest.
   if (pursuit_.done() || hold_for_plan_) return limiter_.limit({now, 0.0, 0.0}, dt);

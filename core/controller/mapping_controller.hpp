@@ -149,6 +149,10 @@ class MappingController {
   // Whether the current scan blocks `wanted` (the short-horizon check); a blocked command is
   // counted and resets the velocity limiter.
   bool scan_blocks(const hal::DriveCommand& wanted);
+  // One cycle of the running escape, for the tour and for exploring: its status, and the command
+  // to send (limited while it drives; zero, with the limiter reset, once it stopped or its drive
+  // was blocked, which counts as a collision stop).
+  EscapeOutput step_escape(hal::TimeUs now, double dt);
   void log_pose(hal::TimeUs stamp, const Pose2& pose);
 
   ControllerConfig config_{};
