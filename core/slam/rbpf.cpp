@@ -94,7 +94,7 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
   if (u_odometry.trans < params_.linear_update && turned < params_.angular_update) {
     ++stats_.skipped;
     Pose2 moved = since;
-    if (params_.match_gated_scans) match_gated(scan, odometry, since, moved);
+    if (params_.match_gated_scans) match_gated(scan, odometry, u_odometry, since, moved);
     log_gated(moved, stamp);
     return UpdateResult::kSkipped;
   }
@@ -171,7 +171,8 @@ double Rbpf::heading_search(const Pose2& odometry) const {
   return std::fmin(cap, 3.0 * (turn_sigma + m.str * d.trans));
 }
 
-bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved) {
+bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const OdometryDelta& u_odometry,
+                       const Pose2& since, Pose2& moved) {
   matcher_.prepare(scan, params_.beams.laser_mount, params_.map_geometry.resolution);
   if (matcher_.beams() == 0) return false;
   const Particle& p = current_[best_particle()];
@@ -181,7 +182,7 @@ bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const 
   stats_.evaluations += evaluations;
   if (matcher_.failed(match)) return false;
   // Against the odometry since the update: earlier gated fixes are matches themselves.
-  if (!plausible(p.pose, OdometryMotionModel::decompose(last_odometry_, odometry), mode)) {
+  if (!plausible(OdometryMotionModel::apply(p.pose, u_odometry), u_odometry, mode)) {
     ++stats_.implausible_matches;
     return false;
   }
@@ -192,9 +193,8 @@ bool Rbpf::match_gated(const hal::LaserScan& scan, const Pose2& odometry, const 
   return true;
 }
 
-bool Rbpf::plausible(const Pose2& from, const OdometryDelta& u, const Pose2& mode) const {
+bool Rbpf::plausible(const Pose2& predicted, const OdometryDelta& u, const Pose2& mode) const {
   if (!(params_.plausible_sigmas > 0.0)) return true;
-  const Pose2 predicted = OdometryMotionModel::apply(from, u);
   const double off = std::hypot(mode.x - predicted.x, mode.y - predicted.y);
   return off <= motion_.position_tolerance(u, params_.plausible_sigmas) + params_.plausible_floor;
 }
@@ -215,7 +215,7 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double search, 
   const Pose2 mode = matcher_.optimize(p.map, predicted, search, match, evaluations);
   stats_.evaluations += evaluations;
   out.failed = matcher_.failed(match);
-  if (!out.failed && !plausible(p.pose, u, mode)) {
+  if (!out.failed && !plausible(predicted, u, mode)) {
     ++stats_.implausible_matches;
     out.failed = true;
   }

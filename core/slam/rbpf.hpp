@@ -165,11 +165,14 @@ class Rbpf {
   // The motion since the last update as the filter believes it: up to the last gated scan whose
   // match fixed the pose, that match; odometry from there.
   Pose2 motion_since_update(const Pose2& odometry) const;
-  // Whether `mode` lies within the odometry error's bound around `from` moved by u.
-  bool plausible(const Pose2& from, const OdometryDelta& u, const Pose2& mode) const;
+  // Whether `mode` lies within the error bound of odometry motion u around `predicted` (the
+  // pose u leads to).
+  bool plausible(const Pose2& predicted, const OdometryDelta& u, const Pose2& mode) const;
   // Matches a gated scan against the best particle's map; on success records the fix and returns
-  // true with `moved` (the matched motion since the last update).
-  bool match_gated(const hal::LaserScan& scan, const Pose2& odometry, const Pose2& since, Pose2& moved);
+  // true with `moved` (the matched motion since the last update). `u_odometry`: the odometry's
+  // motion since the update.
+  bool match_gated(const hal::LaserScan& scan, const Pose2& odometry, const OdometryDelta& u_odometry,
+                   const Pose2& since, Pose2& moved);
   Pose2 draw(Particle& p, const Proposal& q, const OdometryDelta& u, double& log_weight_gain);
   // Appends a scan skipped by the gating to the gated log (a refused update logs nothing).
   void log_gated(const Pose2& moved, hal::TimeUs stamp);
