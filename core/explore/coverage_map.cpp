@@ -216,7 +216,6 @@ Status CoverageMap::init(Arena& arena, const GridGeometry& g, const CoveragePara
   if (probs.empty() || entropy.empty() || observed.empty() || uniform_outlook.empty() || tile_revision.empty()) {
     return Status::kCapacityExceeded;
   }
-  std::fill(tile_revision.begin(), tile_revision.end(), 0u);
   std::fill(uniform_outlook.begin(), uniform_outlook.end(), UniformOutlook{kNoEntry, 0.0f, 0.0f});
 
   params_ = p;
