@@ -380,6 +380,159 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
   return run(std::integral_constant<MatchTerms, MatchTerms::kBoth>{});
 }
 
+// Lane vectors wider than the baseline's registers are passed in memory between the inlined
+// helpers below; GCC warns that this ABI differs from an AVX-512 build's, which nothing here exposes.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace {
+
+// Lanes of the batched evaluation: one pose each. GCC's generic vectors compile to whatever
+// the target has (two SSE2 registers each on the x86-64 baseline, one AVX2 register) with the
+// scalar code's IEEE operations, in the scalar code's order per lane, so each lane's sums are
+// the scalar evaluation's to the bit.
+constexpr std::size_t kLaneCount = ScanMatcher::kLanes;
+using LaneDouble = double __attribute__((vector_size(8 * kLaneCount)));
+using LaneInt = std::int64_t __attribute__((vector_size(8 * kLaneCount)));
+using LaneInt32 = std::int32_t __attribute__((vector_size(4 * kLaneCount)));
+using LaneBits = std::uint64_t __attribute__((vector_size(8 * kLaneCount)));
+// Every lane set to v.
+template <class Lanes, class T>
+[[gnu::always_inline]] inline Lanes splat(T v) {
+  return Lanes{} + v;
+}
+
+// floor_int() per lane: truncate, then step down where that rounded up.
+[[gnu::always_inline]] inline LaneInt32 floor_lanes(LaneDouble v) {
+  const LaneInt32 i = __builtin_convertvector(v, LaneInt32);
+  const LaneInt up = v < __builtin_convertvector(i, LaneDouble);
+  return i + __builtin_convertvector(up, LaneInt32);
+}
+
+}  // namespace
+
+template <MatchTerms kTerms>
+[[gnu::always_inline]] inline void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
+                              MatchResult* out) const {
+  constexpr bool kScore = kTerms != MatchTerms::kLikelihood;
+  constexpr bool kLikelihood = kTerms != MatchTerms::kScore;
+  const GridGeometry& g = map.geometry();
+  const double d2_scale = g.resolution * g.resolution;
+  const double inv_sigma = 1.0 / p_.sigma, inv_lsigma = 1.0 / p_.likelihood_sigma;
+  const double null_likelihood = p_.null_likelihood;
+  // Unused lanes repeat the last pose; their results are dropped.
+  LaneDouble px, py, c, s;
+  for (std::size_t l = 0; l < kLanes; ++l) {
+    const Frame f = frame_of(g, poses[l < count ? l : count - 1]);
+    px[l] = f.px;
+    py[l] = f.py;
+    c[l] = f.c;
+    s[l] = f.s;
+  }
+  const int k = p_.kernel;
+  const int m = p_.cache_margin;
+  Reader reader{map.patches()};
+  LaneDouble score{}, likelihood{};
+  LaneInt matched{}, direct{};
+  std::uint32_t used = 0;
+  for (std::size_t i = 0; i < count_; i += stride) {
+    const Beam& b = beams_[i];
+    const Window& w = windows_[i];
+    // beam_cells() per lane.
+    const LaneDouble gx = px + c * b.hit_x - s * b.hit_y;
+    const LaneDouble gy = py + s * b.hit_x + c * b.hit_y;
+    const LaneInt32 hx = floor_lanes(gx), hy = floor_lanes(gy);
+    const LaneInt32 ox = floor_lanes(px + c * b.free_x - s * b.free_y) - hx;
+    const LaneInt32 oy = floor_lanes(py + s * b.free_x + c * b.free_y) - hy;
+    LaneDouble best = splat<LaneDouble>(kNoMatch);
+    // The cached path's candidate bits per lane (full, in the window, free behind), for the
+    // lanes whose endpoint cell lies within the margin of the anchor's; the others read the map.
+    const LaneInt ddx = __builtin_convertvector(hx, LaneInt) - w.x;
+    const LaneInt ddy = __builtin_convertvector(hy, LaneInt) - w.y;
+    const LaneInt inside = (ddx >= -m) & (ddx <= m) & (ddy >= -m) & (ddy <= m) & (w.cached ? -1 : 0);
+    const LaneInt back = __builtin_convertvector(oy * kBoardSide + ox, LaneInt);
+    const LaneBits full = splat<LaneBits>(w.full);
+    const LaneBits ahead = full >> __builtin_convertvector(back > 0 ? back : 0, LaneBits);
+    const LaneBits behind = full << __builtin_convertvector(back < 0 ? -back : 0, LaneBits);
+    const LaneInt shift = inside & ((ddy + m) * (2 * m + 1) + ddx + m);
+    LaneBits window;
+    for (std::size_t l = 0; l < kLanes; ++l) window[l] = window_masks_[static_cast<std::size_t>(shift[l])];
+    const LaneBits candidates = full & ~(back >= 0 ? ahead : behind) & window & __builtin_convertvector(inside, LaneBits);
+    std::uint64_t any = 0;
+    std::int64_t all_inside = -1;
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      any |= candidates[l];
+      all_inside &= inside[l];
+    }
+    if (all_inside == 0) {
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        if (inside[l] != 0) continue;
+        double best_x = 0.0, best_y = 0.0;
+        best[l] = direct_beam(reader, k, hx[l], hy[l], ox[l], oy[l], gx[l], gy[l], best_x, best_y);
+        ++direct[l];
+      }
+    }
+    // The union of the lanes' candidates in bit order: each lane takes its own in the order the
+    // scalar path visits them, so it keeps the same minimum.
+    for (std::uint64_t rest = any; rest != 0; rest &= rest - 1) {
+      const int bit = std::countr_zero(rest);
+      const std::array<float, 2>& mean = w.mean[static_cast<std::size_t>(bit)];
+      const double mx = mean[0], my = mean[1];
+      const LaneDouble d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+      const LaneInt member = -__builtin_convertvector((candidates >> bit) & 1, LaneInt);
+      best = (member & (d2 < best)) ? d2 : best;
+    }
+    // BeamScorer::add() per lane.
+    ++used;
+    const LaneInt hit = best < kNoMatch;
+    matched -= hit;
+    const LaneDouble d2 = best * d2_scale;
+    if constexpr (kScore) {
+      const LaneDouble x = d2 * inv_sigma;
+      LaneDouble kernel = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)));
+      const LaneInt far_kernel = hit & (x >= 0.2);
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        if (far_kernel[l] != 0) kernel[l] = std::exp(-x[l]);
+      }
+      score = hit ? score + kernel : score;
+    }
+    if constexpr (kLikelihood) likelihood = hit ? likelihood + -d2 * inv_lsigma : likelihood + null_likelihood;
+  }
+  for (std::size_t l = 0; l < count; ++l) {
+    MatchResult& r = out[l];
+    r = MatchResult{};
+    r.used = used;
+    r.matched = static_cast<std::uint32_t>(matched[l]);
+    r.direct = static_cast<std::uint32_t>(direct[l]);
+    if constexpr (kScore) r.score = score[l];
+    if constexpr (kLikelihood) r.log_likelihood = likelihood[l];
+  }
+}
+
+// On x86-64 the lanes are compiled twice, for the baseline and for AVX2 (one register per lane
+// vector instead of two, and per-lane shifts), and the loader picks what the CPU has. The two
+// run the same IEEE operations (no FMA), so they give the same bits.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void ScanMatcher::evaluate_cached(const SlamMap& map, std::span<const Pose2> poses, std::size_t stride, MatchTerms terms,
+                                  std::span<MatchResult> out) const {
+  const GridGeometry& g = map.geometry();
+  for (std::size_t j = 0; j < poses.size(); j += kLanes) {
+    const std::size_t n = std::min(kLanes, poses.size() - j);
+    bool near = !windows_.empty();
+    for (std::size_t l = 0; l < n; ++l) near = near && !is_far(frame_of(g, poses[j + l]));
+    if (!near) {  // a pose that sees nothing, or no cache: one at a time
+      for (std::size_t l = 0; l < n; ++l) out[j + l] = evaluate_cached(map, poses[j + l], stride, terms);
+      continue;
+    }
+    switch (terms) {
+      case MatchTerms::kScore: score_lanes<MatchTerms::kScore>(map, &poses[j], n, stride, &out[j]); break;
+      case MatchTerms::kLikelihood: score_lanes<MatchTerms::kLikelihood>(map, &poses[j], n, stride, &out[j]); break;
+      case MatchTerms::kBoth: score_lanes<MatchTerms::kBoth>(map, &poses[j], n, stride, &out[j]); break;
+    }
+  }
+}
+
 Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
                          std::uint32_t& evaluations) {
   const GridGeometry& g = map.geometry();
@@ -464,18 +617,25 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
     MatchResult best_local_result = current_result;
     int best_move = -1;
     const Pose2 moves[6] = {{ldelta, 0, 0}, {-ldelta, 0, 0}, {0, ldelta, 0}, {0, -ldelta, 0}, {0, 0, adelta}, {0, 0, -adelta}};
+    Pose2 candidates[6];
+    int candidate_move[6];
+    std::size_t n = 0;
     for (int j = 0; j < 6; ++j) {
       // The move opposite to the one just taken leads back to the pose it improved on, whose
       // score is known to be lower: GMapping evaluates it anyway, we do not.
       if (last_move >= 0 && j == (last_move ^ 1)) continue;
       const Pose2& mv = moves[j];
-      const Pose2 candidate{current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
-      const MatchResult r = score(map, candidate, stride, !windows_.empty(), sigma, MatchTerms::kScore);
-      ++evaluations;
-      if (r.score > best_local_result.score) {
-        best_local_result = r;
-        best_local = candidate;
-        best_move = j;
+      candidates[n] = {current.x + mv.x, current.y + mv.y, normalize_angle(current.theta + mv.theta)};
+      candidate_move[n++] = j;
+    }
+    MatchResult results[6];
+    evaluate_cached(map, {candidates, n}, stride, MatchTerms::kScore, {results, n});
+    evaluations += static_cast<std::uint32_t>(n);
+    for (std::size_t q = 0; q < n; ++q) {
+      if (results[q].score > best_local_result.score) {
+        best_local_result = results[q];
+        best_local = candidates[q];
+        best_move = candidate_move[q];
       }
     }
     last_move = best_move;

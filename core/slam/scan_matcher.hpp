@@ -119,6 +119,9 @@ class ScanMatcher {
   // Steps of the heading search on each side (rotation_range / rotation_search_step is clamped to it).
   static constexpr int kMaxHeadingSteps = 64;
 
+  // Poses the batched evaluate_cached() scores side by side.
+  static constexpr std::size_t kLanes = 4;
+
   explicit ScanMatcher(const ScanMatcherParams& p = {}) { set_params(p); }
   void set_params(const ScanMatcherParams& p);
   const ScanMatcherParams& params() const { return p_; }
@@ -140,6 +143,11 @@ class ScanMatcher {
   // Same result as evaluate(map, pose) (bit for bit), from the cache where it covers a beam.
   MatchResult evaluate_cached(const SlamMap& map, const Pose2& pose, std::size_t stride = 1,
                               MatchTerms terms = MatchTerms::kBoth) const;
+  // out[j] = evaluate_cached(map, poses[j], stride, terms) for every j, bit for bit, several poses
+  // per pass over the beams: each beam's cached window serves them all, and their arithmetic
+  // runs side by side in vector lanes (the hill-climbing moves, the proposal's samples).
+  void evaluate_cached(const SlamMap& map, std::span<const Pose2> poses, std::size_t stride, MatchTerms terms,
+                       std::span<MatchResult> out) const;
 
   // A heading search over +-rotation_range (0: none), hill climbing (GMapping's optimiser: six
   // moves, halving steps), then the sharp-kernel alignment; from the other heading peaks as well
@@ -178,6 +186,8 @@ class ScanMatcher {
   void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const;
   MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
                     MatchTerms terms) const;
+  template <MatchTerms kTerms>
+  void score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride, MatchResult* out) const;
   // Alignment on the kernel exp(-d^2 / sigma): pair each endpoint with its nearest cell mean,
   // solve the kernel-weighted rigid alignment in closed form, repeat until it settles; best pose wins.
   Pose2 align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -312,7 +313,7 @@ core::MatchResult reference_evaluate(const core::SlamMap& map, const hal::LaserS
 }
 }  // namespace
 
-TEST_CASE("scan matcher evaluation agrees with the plain reference, the window cache changes nothing", "[matcher]") {
+TEST_CASE("scan matcher evaluation agrees with the plain reference, the window cache and the lanes change nothing", "[matcher]") {
   MatcherFixture f;
   hal::TimeUs t = f.build_map();
   const core::Pose2 truth{6.0, 4.5, 0.3};
@@ -335,9 +336,29 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference, the window c
       const core::Pose2 anchor{truth.x + 0.1 * (2 * rng.uniform() - 1), truth.y + 0.1 * (2 * rng.uniform() - 1),
                                truth.theta + 0.05 * (2 * rng.uniform() - 1)};
       matcher.anchor(f.map, anchor);
-      for (int j = 0; j < 30; ++j) {
-        const core::Pose2 x{anchor.x + 0.1 * (2 * rng.uniform() - 1), anchor.y + 0.1 * (2 * rng.uniform() - 1),
-                            anchor.theta + 0.03 * (2 * rng.uniform() - 1)};
+      std::array<core::Pose2, 30> poses;
+      for (core::Pose2& x : poses) {
+        x = {anchor.x + 0.1 * (2 * rng.uniform() - 1), anchor.y + 0.1 * (2 * rng.uniform() - 1),
+             anchor.theta + 0.03 * (2 * rng.uniform() - 1)};
+      }
+      // The batched evaluation, in lanes, for every choice of sums and a coarse stride; any
+      // count of poses (a partial last batch).
+      for (const core::MatchTerms terms : {core::MatchTerms::kBoth, core::MatchTerms::kScore, core::MatchTerms::kLikelihood}) {
+        for (const std::size_t stride : {std::size_t{1}, std::size_t{2}}) {
+          const std::size_t count = 30 - 7 * (stride - 1);
+          std::array<core::MatchResult, 30> batch;
+          matcher.evaluate_cached(f.map, {poses.data(), count}, stride, terms, {batch.data(), count});
+          for (std::size_t j = 0; j < count; ++j) {
+            const core::MatchResult one = matcher.evaluate_cached(f.map, poses[j], stride, terms);
+            REQUIRE(batch[j].score == one.score);
+            REQUIRE(batch[j].log_likelihood == one.log_likelihood);
+            REQUIRE(batch[j].matched == one.matched);
+            REQUIRE(batch[j].used == one.used);
+            REQUIRE(batch[j].direct == one.direct);
+          }
+        }
+      }
+      for (const core::Pose2& x : poses) {
         const core::MatchResult direct = matcher.evaluate(f.map, x);
         const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
         const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
