@@ -402,6 +402,10 @@ template <class Lanes, class T>
 }
 
 // floor_int() per lane: truncate, then step down where that rounded up.
+// Kernels up to this size share one map read between lanes (the default is 1).
+constexpr int kLaneKernel = 2;
+constexpr std::size_t kLaneCandidates = (2 * kLaneKernel + 1) * (2 * kLaneKernel + 1);
+
 [[gnu::always_inline]] inline LaneInt32 floor_lanes(LaneDouble v) {
   const LaneInt32 i = __builtin_convertvector(v, LaneInt32);
   const LaneInt up = v < __builtin_convertvector(i, LaneDouble);
@@ -464,11 +468,29 @@ template <MatchTerms kTerms>
       all_inside &= inside[l];
     }
     if (all_inside == 0) {
+      // Lanes whose endpoint cell and back offset agree read the same candidates: read once,
+      // each lane takes its minimum over them in the order they were read.
+      int read_for = -1;
+      std::size_t found = 0;
+      std::array<std::array<double, 2>, kLaneCandidates> means;
       for (std::size_t l = 0; l < kLanes; ++l) {
         if (inside[l] != 0) continue;
-        double best_x = 0.0, best_y = 0.0;
-        best[l] = direct_beam(reader, k, hx[l], hy[l], ox[l], oy[l], gx[l], gy[l], best_x, best_y);
         ++direct[l];
+        const bool same = read_for >= 0 && hx[l] == hx[read_for] && hy[l] == hy[read_for] && ox[l] == ox[read_for] &&
+                          oy[l] == oy[read_for];
+        if (!same) {
+          if (k > kLaneKernel) {
+            double best_x = 0.0, best_y = 0.0;
+            best[l] = direct_beam(reader, k, hx[l], hy[l], ox[l], oy[l], gx[l], gy[l], best_x, best_y);
+            continue;
+          }
+          found = 0;
+          for_each_candidate(reader, k, hx[l], hy[l], ox[l], oy[l], [&](double mx, double my) { means[found++] = {mx, my}; });
+          read_for = static_cast<int>(l);
+        }
+        double lane_best = kNoMatch, best_x = 0.0, best_y = 0.0;
+        for (std::size_t q = 0; q < found; ++q) take_nearer(gx[l], gy[l], means[q][0], means[q][1], lane_best, best_x, best_y);
+        best[l] = lane_best;
       }
     }
     // The union of the lanes' candidates in bit order: each lane takes its own in the order the
