@@ -402,6 +402,25 @@ template <class Lanes, class T>
 }
 
 // floor_int() per lane: truncate, then step down where that rounded up.
+// exp_neg(d2 * inv_sigma) per lane, computed as BeamScorer::add() does for a matched beam (the
+// library's exp only in the lanes of matched beams beyond the polynomial's range).
+[[gnu::always_inline]] inline LaneDouble lane_kernel(LaneDouble d2, LaneInt hit, double inv_sigma) {
+  const LaneDouble x = d2 * inv_sigma;
+  LaneDouble kernel = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)));
+  const LaneInt beyond = hit & (x >= 0.2);
+  for (std::size_t l = 0; l < kLaneCount; ++l) {
+    if (beyond[l] != 0) kernel[l] = std::exp(-x[l]);
+  }
+  return kernel;
+}
+
+// best becomes each lane's nearer d^2 (cells^2) to the candidate mean (mx, my) where `take` is set.
+[[gnu::always_inline]] inline void take_nearer_lanes(LaneDouble gx, LaneDouble gy, double mx, double my, LaneInt take,
+                                                     LaneDouble& best) {
+  const LaneDouble d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
+  best = (take & (d2 < best)) ? d2 : best;
+}
+
 // Kernels up to this size share one map read between lanes (the default is 1).
 constexpr int kLaneKernel = 2;
 constexpr std::size_t kLaneCandidates = (2 * kLaneKernel + 1) * (2 * kLaneKernel + 1);
@@ -498,25 +517,14 @@ template <MatchTerms kTerms>
     for (std::uint64_t rest = any; rest != 0; rest &= rest - 1) {
       const int bit = std::countr_zero(rest);
       const std::array<float, 2>& mean = w.mean[static_cast<std::size_t>(bit)];
-      const double mx = mean[0], my = mean[1];
-      const LaneDouble d2 = (gx - mx) * (gx - mx) + (gy - my) * (gy - my);
-      const LaneInt member = -__builtin_convertvector((candidates >> bit) & 1, LaneInt);
-      best = (member & (d2 < best)) ? d2 : best;
+      take_nearer_lanes(gx, gy, mean[0], mean[1], -__builtin_convertvector((candidates >> bit) & 1, LaneInt), best);
     }
     // BeamScorer::add() per lane.
     ++used;
     const LaneInt hit = best < kNoMatch;
     matched -= hit;
     const LaneDouble d2 = best * d2_scale;
-    if constexpr (kScore) {
-      const LaneDouble x = d2 * inv_sigma;
-      LaneDouble kernel = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)));
-      const LaneInt far_kernel = hit & (x >= 0.2);
-      for (std::size_t l = 0; l < kLanes; ++l) {
-        if (far_kernel[l] != 0) kernel[l] = std::exp(-x[l]);
-      }
-      score = hit ? score + kernel : score;
-    }
+    if constexpr (kScore) score = hit ? score + lane_kernel(d2, hit, inv_sigma) : score;
     if constexpr (kLikelihood) likelihood = hit ? likelihood + -d2 * inv_lsigma : likelihood + null_likelihood;
   }
   for (std::size_t l = 0; l < count; ++l) {
