@@ -4,19 +4,11 @@
 #include <cmath>
 
 namespace core {
-namespace {
-void halve_if_full(SlamCell& s) {
-  if (s.visits == UINT8_MAX) {
-    s.visits = static_cast<std::uint8_t>(s.visits / 2);
-    s.hits = static_cast<std::uint8_t>(s.hits / 2);
-  }
-}
-}  // namespace
+static_assert(kDefaultFullCellRule.pass_keeps_not_full());
 
 void SlamMap::record_hit(SlamCell& cell, CellIndex c, double x, double y) const {
   SlamCell* s = &cell;
-  halve_if_full(*s);
-  ++s->visits;
+  *s = FullCellRule::passed(*s);
   ++s->hits;
   // Running mean of the endpoints, relative to the cell centre (clamped to the cell).
   const GridGeometry& g = map_.geometry();
@@ -30,15 +22,23 @@ void SlamMap::record_hit(SlamCell& cell, CellIndex c, double x, double y) const 
 
 std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_pose, const BeamModelParams& beams) {
   // Every particle's per-update cost: about 15000 cells. The cells are those for_each_beam_cell()
-  // visits (trace_ray's traversal, same arithmetic, tested), walked inside one patch by local
-  // coordinates: the patch is resolved (the table and the copy-on-write check) and the map's
-  // bounds tested only when the walk leaves it; the generic traversal keeps its state on the
-  // stack and tests the bounds and the patch at every cell. A writable patch stays this map's
+  // visits (trace_ray's traversal: start_ray, then step_ray's arithmetic, tested), walked inside
+  // one patch by local coordinates: the patch is resolved (the table and the copy-on-write check)
+  // and the map's bounds tested only when the walk leaves it. A writable patch stays this map's
   // for the rest of the scan (nothing else writes it); a refused one is asked again at the next
   // cell, and each refusal is counted.
-  constexpr int kMask = config::kPatchSide - 1;
+  //
+  // Only the last cell of a walk can be its end cell: x and y each move one way only, and the end
+  // is reached after exactly |dx| + |dy| steps or never. So every cell before the last is a pass.
+  // A pass cannot make a cell full (FullCellRule::pass_keeps_not_full), so a passed cell whose
+  // full bit is clear keeps it; only the few passed full cells are tested again.
+  constexpr int kSide = config::kPatchSide;
+  constexpr int kMask = kSide - 1;
   const GridGeometry& g = map_.geometry();
   const FullCellRule& rule = *rule_;
+  // Bits of a row whose cells are tested after a pass: the set ones, or all for a rule where a
+  // pass could make a cell full.
+  const std::uint32_t test_all = rule.pass_keeps_not_full() ? 0u : ~0u;
   std::size_t refused = 0;
   const Pose2 sensor = compose(robot_pose, beams.laser_mount);
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
@@ -46,49 +46,68 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
     double ex = 0.0, ey = 0.0;
     bool hit = false;
     if (!beam_segment(scan, i, sensor, beams, ex, ey, hit)) continue;
-    // trace_ray() from the sensor to (ex, ey): the same walk (start_ray, step_ray), with the patch
-    // resolved only where the walk leaves it.
     RayWalk w;
     if (!start_ray(g, sensor.x, sensor.y, ex, ey, w)) continue;
-    CellIndex& c = w.cell;
-    const CellIndex end = w.end;
-
-    SlamCell* cells = nullptr;     // the writable patch holding c, or nullptr (refused or not asked)
-    std::uint32_t* rows = nullptr;  // its full-cell bits
-    int lx = c.x & kMask, ly = c.y & kMask;
-    for (long k = 0; k <= w.steps; ++k) {
-      if (cells == nullptr) {
-        const SlamPatchMap::WritablePatch patch = map_.mutable_patch(c);
-        cells = patch.cells;
-        rows = patch.cells != nullptr ? patch.summary->rows.data() : nullptr;
-        refused += patch.cells == nullptr ? 1 : 0;
-      }
-      const bool at_end = c == end;
-      if (cells != nullptr) {
-        SlamCell& s = cells[ly * config::kPatchSide + lx];
-        if (at_end && hit) {
-          record_hit(s, c, ex, ey);
+    const int sx = w.step_x, sy = w.step_y;
+    const double dtx = w.t_delta_x, dty = w.t_delta_y;
+    double tx = w.t_max_x, ty = w.t_max_y;
+    long left = w.steps;  // cells after the current one
+    CellIndex c = w.cell;  // the current cell, inside the map
+    for (;;) {
+      const SlamPatchMap::WritablePatch patch = map_.mutable_patch(c);
+      if (patch.cells == nullptr) {
+        ++refused;
+        if (left == 0) break;
+        --left;
+        if (tx < ty) {
+          c.x += sx;
+          tx += dtx;
         } else {
-          halve_if_full(s);
-          ++s.visits;
+          c.y += sy;
+          ty += dty;
         }
-        std::uint32_t& row = rows[ly];
-        row = (row & ~(std::uint32_t{1} << lx)) | (static_cast<std::uint32_t>(rule.full(s)) << lx);
-      }
-      if (at_end) break;
-      bool along_x = false;
-      (void)step_ray(w, along_x);
-      if (along_x) {
-        lx += w.step_x;
-      } else {
-        ly += w.step_y;
-      }
-      if (((lx | ly) & ~kMask) != 0) {  // left the patch
         if (!g.contains(c)) break;
-        lx &= kMask;
-        ly &= kMask;
-        cells = nullptr;
+        continue;
       }
+      SlamCell* const cells = patch.cells;
+      std::uint32_t* const rows = patch.summary->rows.data();
+      const int base_x = c.x & ~kMask, base_y = c.y & ~kMask;
+      int lx = c.x & kMask, ly = c.y & kMask;
+      bool left_patch = false;
+      while (left > 0) {
+        SlamCell& s = cells[ly * kSide + lx];
+        s = FullCellRule::passed(s);
+        std::uint32_t& row = rows[ly];
+        const std::uint32_t bit = std::uint32_t{1} << lx;
+        if (((row | test_all) & bit) != 0) row = rule.full(s) ? row | bit : row & ~bit;
+        --left;
+        if (tx < ty) {  // step_ray()
+          lx += sx;
+          tx += dtx;
+        } else {
+          ly += sy;
+          ty += dty;
+        }
+        if (((lx | ly) & ~kMask) != 0) {
+          left_patch = true;
+          break;
+        }
+      }
+      c = {base_x + lx, base_y + ly};
+      if (left_patch) {
+        if (!g.contains(c)) break;
+        continue;
+      }
+      // The last cell: the endpoint of a hit, else one more pass.
+      SlamCell& s = cells[ly * kSide + lx];
+      if (hit && c == w.end) {
+        record_hit(s, c, ex, ey);
+      } else {
+        s = FullCellRule::passed(s);
+      }
+      std::uint32_t& row = rows[ly];
+      row = (row & ~(std::uint32_t{1} << lx)) | (static_cast<std::uint32_t>(rule.full(s)) << lx);
+      break;
     }
   }
   return refused;

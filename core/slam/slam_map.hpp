@@ -45,11 +45,37 @@ class FullCellRule {
       while (h < 256 && !(static_cast<float>(h) > f * static_cast<float>(v))) ++h;
       min_hits_[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(h);
     }
+    // Checked over every cell state a map can hold (hits <= visits: both grow on a hit, both
+    // halve) rather than argued: min_hits_ grows with the visits, and the halving at saturation
+    // (255 -> 127 + 1 visits, hits / 2) keeps hits below the threshold for every fullness in
+    // [0, 1), but not for a negative one (one visit makes an empty cell full).
+    pass_keeps_not_full_ = true;
+    for (int v = 0; v < 256; ++v) {
+      for (int h = 0; h <= v; ++h) {
+        const SlamCell c{static_cast<std::uint8_t>(h), static_cast<std::uint8_t>(v)};
+        if (!full(c) && full(passed(c))) pass_keeps_not_full_ = false;
+      }
+    }
   }
   constexpr bool full(SlamCell c) const { return c.hits >= min_hits_[c.visits]; }
+  // Whether a beam passing through a cell that is not full always leaves it not full. Then
+  // SlamMap::integrate skips the test for those cells (most of every beam).
+  constexpr bool pass_keeps_not_full() const { return pass_keeps_not_full_; }
+
+  // A cell after one more beam passed through it: at saturation both counts are halved first
+  // (keeping the ratio). The one definition integrate() and the check above share.
+  static constexpr SlamCell passed(SlamCell c) {
+    if (c.visits == UINT8_MAX) {
+      c.visits = static_cast<std::uint8_t>(c.visits / 2);
+      c.hits = static_cast<std::uint8_t>(c.hits / 2);
+    }
+    ++c.visits;
+    return c;
+  }
 
  private:
   std::array<std::uint16_t, 256> min_hits_{};
+  bool pass_keeps_not_full_ = false;
 };
 
 // GMapping's fullnessThreshold.
