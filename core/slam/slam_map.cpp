@@ -72,28 +72,34 @@ std::size_t SlamMap::integrate(const hal::LaserScan& scan, const Pose2& robot_po
       SlamCell* const cells = patch.cells;
       std::uint32_t* const rows = patch.summary->rows.data();
       const int base_x = c.x & ~kMask, base_y = c.y & ~kMask;
-      int lx = c.x & kMask, ly = c.y & kMask;
+      // Unsigned: a step out of the patch wraps below 0 or reaches kSide, both above kMask.
+      unsigned lx = static_cast<unsigned>(c.x & kMask), ly = static_cast<unsigned>(c.y & kMask);
+      const unsigned ux = static_cast<unsigned>(sx), uy = static_cast<unsigned>(sy);
       bool left_patch = false;
       while (left > 0) {
         SlamCell& s = cells[ly * kSide + lx];
-        s = FullCellRule::passed(s);
+        if (s.visits != UINT8_MAX) {
+          ++s.visits;
+        } else {
+          s = FullCellRule::passed(s);
+        }
         std::uint32_t& row = rows[ly];
         const std::uint32_t bit = std::uint32_t{1} << lx;
         if (((row | test_all) & bit) != 0) row = rule.full(s) ? row | bit : row & ~bit;
         --left;
         if (tx < ty) {  // step_ray()
-          lx += sx;
+          lx += ux;
           tx += dtx;
         } else {
-          ly += sy;
+          ly += uy;
           ty += dty;
         }
-        if (((lx | ly) & ~kMask) != 0) {
+        if ((lx | ly) > static_cast<unsigned>(kMask)) {
           left_patch = true;
           break;
         }
       }
-      c = {base_x + lx, base_y + ly};
+      c = {base_x + static_cast<int>(lx), base_y + static_cast<int>(ly)};
       if (left_patch) {
         if (!g.contains(c)) break;
         continue;
