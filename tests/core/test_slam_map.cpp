@@ -103,7 +103,7 @@ struct RoomFixture {
 };
 }  // namespace
 
-TEST_CASE("slam map: a beam passing through a cell that is not full leaves it not full, for fullness in [0, 1)", "[slam_map]") {
+TEST_CASE("slam map: a beam passing through a cell that is not full leaves it not full, for every fullness from 0 to below 1", "[slam_map]") {
   // integrate() skips the full test of such cells; the rule checks the claim itself, and here it
   // is checked again against GMapping's float test over every cell state a map can hold.
   for (const double fullness : {0.0, 0.05, 0.1, 0.25, 0.5, 0.9, 0.999}) {
