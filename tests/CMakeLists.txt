@@ -19,9 +19,11 @@ if(ONBOARD_TESTS)
   # --warn NoTests: a test whose name ctest mangled fails instead of passing with nothing run.
   catch_discover_tests(onboard_tests EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
   # ctest splits a test name at ';', and Catch then runs no test and passes: seventeen tests
-  # never ran under ctest that way. No name may hold one.
-  add_test(NAME test_names_hold_no_semicolon
-           COMMAND bash -c "! $<TARGET_FILE:onboard_tests> --list-test-names-only | grep -n ';'")
+  # never ran under ctest that way. An unpaired '[' makes CMake's list keep the ';' after it, and
+  # catch_discover_tests then joined that name with every later one into one test. No name may
+  # hold a ';' or an unpaired bracket.
+  add_test(NAME test_names_hold_no_semicolon_or_unpaired_bracket
+           COMMAND bash -c "$<TARGET_FILE:onboard_tests> --list-test-names-only | awk '{ o = gsub(/\\[/, \"[\"); c = gsub(/\\]/, \"]\"); if (o != c || index($0, \";\")) { print NR \": \" $0; bad = 1 } } END { exit bad }'")
   # The static-memory profile end to end: stack analysis needs GCC's -fcallgraph-info.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_test(NAME memory_report COMMAND bash ${PROJECT_SOURCE_DIR}/tools/memory_report_test.sh
