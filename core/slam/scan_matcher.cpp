@@ -380,8 +380,8 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
   return run(std::integral_constant<MatchTerms, MatchTerms::kBoth>{});
 }
 
-// Lane vectors wider than the baseline's registers are passed in memory between the inlined
-// helpers below; GCC warns that this ABI differs from an AVX-512 build's, which nothing here exposes.
+// The lane vectors are wider than the baseline's registers. GCC warns that passing them differs
+// from an AVX build's ABI; they never cross a call that is not inlined.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace {
@@ -401,7 +401,6 @@ template <class Lanes, class T>
   return Lanes{} + v;
 }
 
-// floor_int() per lane: truncate, then step down where that rounded up.
 // exp_neg(d2 * inv_sigma) per lane, computed as BeamScorer::add() does for a matched beam (the
 // library's exp only in the lanes of matched beams beyond the polynomial's range).
 [[gnu::always_inline]] inline LaneDouble lane_kernel(LaneDouble d2, LaneInt hit, double inv_sigma) {
@@ -425,6 +424,7 @@ template <class Lanes, class T>
 constexpr int kLaneKernel = 2;
 constexpr std::size_t kLaneCandidates = (2 * kLaneKernel + 1) * (2 * kLaneKernel + 1);
 
+// floor_int() per lane: truncate, then step down where that rounded up.
 [[gnu::always_inline]] inline LaneInt32 floor_lanes(LaneDouble v) {
   const LaneInt32 i = __builtin_convertvector(v, LaneInt32);
   const LaneInt up = v < __builtin_convertvector(i, LaneDouble);
