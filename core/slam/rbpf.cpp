@@ -230,23 +230,22 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double search, 
   const int nt = static_cast<int>(std::lround(params_.sample_range_theta / params_.sample_step_theta));
   double log_tau[config::kMaxProposalSamples];
   Eigen::Vector3d offsets[config::kMaxProposalSamples];
-  Pose2 samples[config::kMaxProposalSamples];
-  MatchResult sample_matches[config::kMaxProposalSamples];
   int k = 0;
   for (int it = -nt; it <= nt; ++it) {
     for (int iy = -nx; iy <= nx; ++iy) {
       for (int ix = -nx; ix <= nx; ++ix) {
         const Eigen::Vector3d d(ix * params_.sample_step_xy, iy * params_.sample_step_xy, it * params_.sample_step_theta);
         offsets[k] = d;
-        samples[k++] = {mode.x + d.x(), mode.y + d.y(), normalize_angle(mode.theta + d.z())};
+        samples_[static_cast<std::size_t>(k++)] = {mode.x + d.x(), mode.y + d.y(), normalize_angle(mode.theta + d.z())};
       }
     }
   }
   const std::size_t count = static_cast<std::size_t>(k);
-  matcher_.evaluate_cached(p.map, {samples, count}, 1, MatchTerms::kLikelihood, {sample_matches, count});
+  matcher_.evaluate_cached(p.map, {samples_.data(), count}, 1, MatchTerms::kLikelihood, {sample_matches_.data(), count});
   double log_max = -1e300;
   for (int j = 0; j < k; ++j) {
-    log_tau[j] = sample_matches[j].log_likelihood + motion_.log_density(p.pose, samples[j], u);
+    const std::size_t i = static_cast<std::size_t>(j);
+    log_tau[j] = sample_matches_[i].log_likelihood + motion_.log_density(p.pose, samples_[i], u);
     log_max = std::max(log_max, log_tau[j]);
   }
   stats_.evaluations += static_cast<std::uint64_t>(k);

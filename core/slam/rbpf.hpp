@@ -203,6 +203,9 @@ class Rbpf {
   // proposal; only the draw from it differs. twin_[i] = i otherwise.
   std::array<std::size_t, config::kMaxParticles> twin_{};
   std::array<Proposal, config::kMaxParticles> proposals_{};
+  // compute_proposal() scratch: the sample poses and their evaluations (scored in one batch).
+  std::array<Pose2, config::kMaxProposalSamples> samples_{};
+  std::array<MatchResult, config::kMaxProposalSamples> sample_matches_{};
   std::span<GatedScan> gated_{};
   std::size_t gated_count_ = 0;
   std::span<std::uint8_t> touched_{};  // per patch, scratch for the capacity check

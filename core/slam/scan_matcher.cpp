@@ -433,8 +433,15 @@ constexpr std::size_t kLaneCandidates = (2 * kLaneKernel + 1) * (2 * kLaneKernel
 
 }  // namespace
 
+// On x86-64 the lanes are compiled twice, for the baseline and for AVX2 (one register per lane
+// vector instead of two, and per-lane shifts), and the loader picks what the CPU has. The two
+// run the same IEEE operations (no FMA), so they give the same bits. One function per choice of
+// sums, each with its own frame (inlined into one, the three exceeded the stack limit under ASan).
 template <MatchTerms kTerms>
-[[gnu::always_inline]] inline void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
                               MatchResult* out) const {
   constexpr bool kScore = kTerms != MatchTerms::kLikelihood;
   constexpr bool kLikelihood = kTerms != MatchTerms::kScore;
@@ -538,12 +545,6 @@ template <MatchTerms kTerms>
   }
 }
 
-// On x86-64 the lanes are compiled twice, for the baseline and for AVX2 (one register per lane
-// vector instead of two, and per-lane shifts), and the loader picks what the CPU has. The two
-// run the same IEEE operations (no FMA), so they give the same bits.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
-#endif
 void ScanMatcher::evaluate_cached(const SlamMap& map, std::span<const Pose2> poses, std::size_t stride, MatchTerms terms,
                                   std::span<MatchResult> out) const {
   const GridGeometry& g = map.geometry();
