@@ -9,6 +9,7 @@
 #include "core/slam/scan_matcher.hpp"
 #include "sim_hal/robot/sim_laser.hpp"
 #include "tests/support/box_world.hpp"
+#include "tests/support/reference_slam_map.hpp"
 
 namespace {
 // A 12 m x 8 m room with an inner wall stub and two boxes.
@@ -429,38 +430,9 @@ TEST_CASE("scan matcher: the heading search's scores are its evaluations, bit fo
 
 TEST_CASE("slam map integration writes exactly the cells of the generic beam traversal and keeps the full-cell bits", "[matcher]") {
   MatcherFixture f;
-  core::SlamPatchMap reference;
-  REQUIRE(reference.init(f.arena, f.pool, f.map.geometry(), "t") == core::Status::kOk);
-  // The reflection-model update written out plainly: one table lookup per cell.
+  test_support::ReferenceSlamMap reference;
+  REQUIRE(reference.map.init(f.arena, f.pool, f.map.geometry(), "t") == core::Status::kOk);
   std::size_t reference_refused = 0;
-  // One more visit of cell c (halving both counts at saturation); null when refused.
-  const auto visit = [&](core::CellIndex c) -> core::SlamCell* {
-    core::SlamCell* s = reference.mutable_cell(c);
-    if (s == nullptr) {
-      ++reference_refused;
-      return nullptr;
-    }
-    if (s->visits == 255) {
-      s->visits = 127;
-      s->hits = static_cast<std::uint8_t>(s->hits / 2);
-    }
-    ++s->visits;
-    return s;
-  };
-  const auto integrate_reference = [&](const hal::LaserScan& scan, const core::Pose2& pose) {
-    const core::GridGeometry& g = reference.geometry();
-    core::for_each_beam_cell(
-        scan, pose, g, {}, [&](core::CellIndex c) { (void)visit(c); },
-        [&](core::CellIndex c, double x, double y) {
-          core::SlamCell* s = visit(c);
-          if (s == nullptr) return;
-          ++s->hits;
-          const double ox = std::clamp((x - g.cell_center_x(c.x)) * 256.0 / g.resolution, -127.0, 127.0);
-          const double oy = std::clamp((y - g.cell_center_y(c.y)) * 256.0 / g.resolution, -127.0, 127.0);
-          s->mean_x = static_cast<std::int8_t>(std::lround(s->mean_x + (ox - s->mean_x) / s->hits));
-          s->mean_y = static_cast<std::int8_t>(std::lround(s->mean_y + (oy - s->mean_y) / s->hits));
-        });
-  };
   hal::TimeUs t = 0;
   core::Rng rng(3);
   // Enough scans that visit counts saturate (255 -> halving) in the cells near the poses.
@@ -469,13 +441,13 @@ TEST_CASE("slam map integration writes exactly the cells of the generic beam tra
     const hal::LaserScan scan = f.scan_at(p, t);
     t += 100'000;
     CHECK(f.map.integrate(scan, p, {}) == 0);
-    integrate_reference(scan, p);
+    reference_refused += reference.integrate(scan, p);
   }
   const core::GridGeometry& g = f.map.geometry();
   std::size_t differing = 0, saturated = 0, hit_cells = 0, full_cells = 0, wrong_bits = 0, hit_not_full = 0;
   for (int y = 0; y < g.height; ++y) {
     for (int x = 0; x < g.width; ++x) {
-      const core::SlamCell a = f.map.cell({x, y}), b = reference.get({x, y});
+      const core::SlamCell a = f.map.cell({x, y}), b = reference.map.get({x, y});
       if (a.hits != b.hits || a.visits != b.visits || a.mean_x != b.mean_x || a.mean_y != b.mean_y) ++differing;
       if (b.visits >= 128) ++saturated;
       if (b.hits > 0) ++hit_cells;

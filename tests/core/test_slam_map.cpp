@@ -9,48 +9,13 @@
 #include "core/slam/slam_map.hpp"
 #include "sim_hal/robot/sim_laser.hpp"
 #include "tests/support/box_world.hpp"
+#include "tests/support/reference_slam_map.hpp"
 
 namespace {
 // GMapping's full-cell test in float, written out: hits > fullness * visits.
 bool gmapping_full(core::SlamCell s, double fullness) {
   return s.visits != 0 && static_cast<float>(s.hits) > static_cast<float>(fullness) * static_cast<float>(s.visits);
 }
-
-// SlamMap::integrate written out plainly: the generic beam traversal, one cell write at a time
-// through the patch map (a refused write counted per cell). It keeps no full-cell bits; the test
-// computes them from the cells.
-struct ReferenceSlamMap {
-  core::SlamPatchMap map;
-  std::size_t integrate(const hal::LaserScan& scan, const core::Pose2& pose) {
-    std::size_t refused = 0;
-    const auto visit = [&](core::CellIndex c) -> core::SlamCell* {
-      core::SlamCell* s = map.mutable_cell(c);
-      if (s == nullptr) {
-        ++refused;
-        return nullptr;
-      }
-      if (s->visits == 255) {
-        s->visits = 127;
-        s->hits = static_cast<std::uint8_t>(s->hits / 2);
-      }
-      ++s->visits;
-      return s;
-    };
-    const core::GridGeometry& g = map.geometry();
-    core::for_each_beam_cell(
-        scan, pose, g, {}, [&](core::CellIndex c) { (void)visit(c); },
-        [&](core::CellIndex c, double x, double y) {
-          core::SlamCell* s = visit(c);
-          if (s == nullptr) return;
-          ++s->hits;
-          const double ox = std::clamp((x - g.cell_center_x(c.x)) * 256.0 / g.resolution, -127.0, 127.0);
-          const double oy = std::clamp((y - g.cell_center_y(c.y)) * 256.0 / g.resolution, -127.0, 127.0);
-          s->mean_x = static_cast<std::int8_t>(std::lround(s->mean_x + (ox - s->mean_x) / s->hits));
-          s->mean_y = static_cast<std::int8_t>(std::lround(s->mean_y + (oy - s->mean_y) / s->hits));
-        });
-    return refused;
-  }
-};
 
 // Cells that differ between the map and the reference, and full-cell bits that differ from the
 // rule applied to the reference's cells.
@@ -139,7 +104,7 @@ TEST_CASE("slam map integration matches the plain reference when the pool runs o
     REQUIRE(pool.init(f.arena, 44, core::SlamCell{}, "t") == core::Status::kOk);
     REQUIRE(reference_pool.init(f.arena, 44, core::SlamCell{}, "t") == core::Status::kOk);
     core::SlamMap a, b;
-    ReferenceSlamMap ra, rb;
+    test_support::ReferenceSlamMap ra, rb;
     REQUIRE(a.init(f.arena, pool, f.map_geometry(), rule) == core::Status::kOk);
     REQUIRE(b.init(f.arena, pool, f.map_geometry(), rule) == core::Status::kOk);
     REQUIRE(ra.map.init(f.arena, reference_pool, f.map_geometry(), "t") == core::Status::kOk);
@@ -191,7 +156,7 @@ TEST_CASE("slam map integration keeps the full-cell bits under a rule where a pa
   core::SlamPatchPool pool;
   REQUIRE(pool.init(f.arena, 128, core::SlamCell{}, "t") == core::Status::kOk);
   core::SlamMap map;
-  ReferenceSlamMap reference;
+  test_support::ReferenceSlamMap reference;
   REQUIRE(map.init(f.arena, pool, f.map_geometry(), rule) == core::Status::kOk);
   REQUIRE(reference.map.init(f.arena, pool, f.map_geometry(), "t") == core::Status::kOk);
   core::Rng rng(9);
