@@ -5,9 +5,12 @@ project(onboard VERSION 0.1.0 LANGUAGES CXX)
 #   ONBOARD_SANITIZE  build everything with AddressSanitizer + UndefinedBehaviorSanitizer
 #   ONBOARD_FUZZ      build the libFuzzer targets in tests/fuzz (needs CMAKE_CXX_COMPILER=clang++)
 #   ONBOARD_TESTS     build the Catch2 tests (default ON)
+#   ONBOARD_VECTOR_CLONES  x86-64: the scan matcher's lanes also for AVX2, picked at load time
+#                     (default ON; OFF builds the baseline alone, for tools/check_isa_determinism.sh)
 option(ONBOARD_SANITIZE "Build with ASan + UBSan" OFF)
 option(ONBOARD_FUZZ "Build libFuzzer targets (clang)" OFF)
 option(ONBOARD_TESTS "Build the Catch2 test suite" ON)
+option(ONBOARD_VECTOR_CLONES "Compile the scan matcher's vector lanes for AVX2 as well as the baseline (x86-64, GCC)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

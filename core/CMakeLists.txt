@@ -5,6 +5,9 @@ add_library(onboard_core STATIC ${ONBOARD_CORE_SOURCES})
 target_link_libraries(onboard_core PUBLIC onboard_hal Eigen3::Eigen)
 # Eigen: fixed-size types only; the run-time malloc check is switched on in the allocation test.
 target_compile_definitions(onboard_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+if(NOT ONBOARD_VECTOR_CLONES)
+  target_compile_definitions(onboard_core PRIVATE ONBOARD_NO_VECTOR_CLONES)
+endif()
 set(ONBOARD_CORE_STACK_LIMIT 16384 CACHE STRING "Per-function stack limit (bytes) enforced on core/")
 target_compile_options(onboard_core PRIVATE ${ONBOARD_WARNINGS} -fno-exceptions -fno-rtti)
 # Stack accounting is GCC's (-fcallgraph-info feeds tools/memory_report.py); clang builds the

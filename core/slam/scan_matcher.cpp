@@ -435,10 +435,11 @@ constexpr std::size_t kLaneCandidates = (2 * kLaneKernel + 1) * (2 * kLaneKernel
 
 // On x86-64 the lanes are compiled twice, for the baseline and for AVX2 (one register per lane
 // vector instead of two, and per-lane shifts), and the loader picks what the CPU has. The two
-// run the same IEEE operations (no FMA), so they give the same bits. One function per choice of
+// run the same IEEE operations (no FMA), so they give the same bits (tools/check_isa_determinism.sh,
+// in CI, compares a baseline-only build's trajectory with this one's). One function per choice of
 // sums, each with its own frame (inlined into one, the three exceeded the stack limit under ASan).
 template <MatchTerms kTerms>
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(ONBOARD_NO_VECTOR_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
