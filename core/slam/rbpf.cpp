@@ -243,9 +243,8 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double search, 
   const std::size_t count = static_cast<std::size_t>(k);
   matcher_.evaluate_cached(p.map, {samples_.data(), count}, 1, MatchTerms::kLikelihood, {sample_matches_.data(), count});
   double log_max = -1e300;
-  for (int j = 0; j < k; ++j) {
-    const std::size_t i = static_cast<std::size_t>(j);
-    log_tau[j] = sample_matches_[i].log_likelihood + motion_.log_density(p.pose, samples_[i], u);
+  for (std::size_t j = 0; j < count; ++j) {
+    log_tau[j] = sample_matches_[j].log_likelihood + motion_.log_density(p.pose, samples_[j], u);
     log_max = std::max(log_max, log_tau[j]);
   }
   stats_.evaluations += static_cast<std::uint64_t>(k);

@@ -442,7 +442,7 @@ template <MatchTerms kTerms>
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(ONBOARD_NO_VECTOR_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
+bool ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride,
                               MatchResult* out) const {
   constexpr bool kScore = kTerms != MatchTerms::kLikelihood;
   constexpr bool kLikelihood = kTerms != MatchTerms::kScore;
@@ -454,6 +454,7 @@ void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_
   LaneDouble px, py, c, s;
   for (std::size_t l = 0; l < kLanes; ++l) {
     const Frame f = frame_of(g, poses[l < count ? l : count - 1]);
+    if (is_far(f)) return false;  // a pose that sees nothing: the caller takes them one at a time
     px[l] = f.px;
     py[l] = f.py;
     c[l] = f.c;
@@ -544,24 +545,26 @@ void ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_
     if constexpr (kScore) r.score = score[l];
     if constexpr (kLikelihood) r.log_likelihood = likelihood[l];
   }
+  return true;
 }
 
 void ScanMatcher::evaluate_cached(const SlamMap& map, std::span<const Pose2> poses, std::size_t stride, MatchTerms terms,
                                   std::span<MatchResult> out) const {
-  const GridGeometry& g = map.geometry();
   for (std::size_t j = 0; j < poses.size(); j += kLanes) {
     const std::size_t n = std::min(kLanes, poses.size() - j);
-    bool near = !windows_.empty();
-    for (std::size_t l = 0; l < n; ++l) near = near && !is_far(frame_of(g, poses[j + l]));
-    if (!near) {  // a pose that sees nothing, or no cache: one at a time
-      for (std::size_t l = 0; l < n; ++l) out[j + l] = evaluate_cached(map, poses[j + l], stride, terms);
-      continue;
+    bool done = false;
+    if (!windows_.empty()) {
+      switch (terms) {
+        case MatchTerms::kScore: done = score_lanes<MatchTerms::kScore>(map, &poses[j], n, stride, &out[j]); break;
+        case MatchTerms::kLikelihood:
+          done = score_lanes<MatchTerms::kLikelihood>(map, &poses[j], n, stride, &out[j]);
+          break;
+        case MatchTerms::kBoth: done = score_lanes<MatchTerms::kBoth>(map, &poses[j], n, stride, &out[j]); break;
+      }
     }
-    switch (terms) {
-      case MatchTerms::kScore: score_lanes<MatchTerms::kScore>(map, &poses[j], n, stride, &out[j]); break;
-      case MatchTerms::kLikelihood: score_lanes<MatchTerms::kLikelihood>(map, &poses[j], n, stride, &out[j]); break;
-      case MatchTerms::kBoth: score_lanes<MatchTerms::kBoth>(map, &poses[j], n, stride, &out[j]); break;
-    }
+    if (done) continue;
+    // No cache, or a pose that sees nothing: one at a time.
+    for (std::size_t l = 0; l < n; ++l) out[j + l] = evaluate_cached(map, poses[j + l], stride, terms);
   }
 }
 

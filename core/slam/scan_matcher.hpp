@@ -186,8 +186,10 @@ class ScanMatcher {
   void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const;
   MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
                     MatchTerms terms) const;
+  // Up to kLanes poses side by side (evaluate_cached()'s batches); false, with nothing written,
+  // when a pose lies so far out that it sees nothing.
   template <MatchTerms kTerms>
-  void score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride, MatchResult* out) const;
+  bool score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride, MatchResult* out) const;
   // Alignment on the kernel exp(-d^2 / sigma): pair each endpoint with its nearest cell mean,
   // solve the kernel-weighted rigid alignment in closed form, repeat until it settles; best pose wins.
   Pose2 align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
