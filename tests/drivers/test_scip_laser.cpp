@@ -251,14 +251,17 @@ TEST_CASE("SCIP driver and emulator allocate nothing while streaming, faults inc
     if (i == 10) rig.emu.corrupt_next_scans(1);
     if (i == 20) rig.emu.inject_garbage(200);
     if (i == 30) rig.emu.set_stalled(true);
-    if (i == 32) now += 600'000;  // past the stall timeout
-    if (i == 34) rig.emu.set_stalled(false);
-    if (i == 36) now += 1'100'000;  // past the restart period: the start-up runs again
+    if (i == 32) now += 600'000;  // past the stall timeout: the one stall
+    // Past the restart period while still silent, so the first read below restarts the start-up
+    // whatever the scheduler does; the sensor wakes after it and answers. Waking it before the jump
+    // would race a scan against a second, legitimate stall (the driver saw 1.1 s without scans).
+    if (i == 36) now += 1'100'000;
     rig.source.push(rig.scan);
     for (int k = 0; k < 50; ++k) {
       rig.emu.poll(now);
       rig.laser.wait_readable(2);
       const ReadStatus st = rig.laser.read(now, rig.out);
+      if (i == 36 && k == 0) rig.emu.set_stalled(false);
       if (st == ReadStatus::kOk) {
         ++ok;
         break;
@@ -272,4 +275,5 @@ TEST_CASE("SCIP driver and emulator allocate nothing while streaming, faults inc
   CHECK(ok >= 50);
   CHECK(errors > 0);
   CHECK(rig.laser.serial_counters().stalls == 1);
+  CHECK(rig.laser.serial_counters().restarts == 1);
 }

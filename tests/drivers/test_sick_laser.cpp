@@ -242,14 +242,16 @@ TEST_CASE("SICK driver and emulator allocate nothing while streaming, faults inc
     if (i == 10) rig.emu.corrupt_next_scans(1);
     if (i == 20) rig.emu.inject_garbage(200);
     if (i == 30) rig.emu.set_stalled(true);
-    if (i == 32) now += 1'600'000;  // past the stall timeout
-    if (i == 34) rig.emu.set_stalled(false);
-    if (i == 36) now += 2'100'000;  // past the restart period: the start-up runs again
+    if (i == 32) now += 1'600'000;  // past the stall timeout: the one stall
+    // Past the restart period while still silent; see the SCIP twin of this test for why the
+    // sensor wakes only after the first read has restarted the start-up.
+    if (i == 36) now += 2'100'000;
     rig.source.push(rig.scan);
     for (int k = 0; k < 50; ++k) {
       rig.emu.poll(now);
       rig.laser.wait_readable(2);
       const ReadStatus st = rig.laser.read(now, rig.out);
+      if (i == 36 && k == 0) rig.emu.set_stalled(false);
       if (st == ReadStatus::kOk) {
         ++ok;
         break;
@@ -263,4 +265,5 @@ TEST_CASE("SICK driver and emulator allocate nothing while streaming, faults inc
   CHECK(ok >= 50);
   CHECK(errors > 0);
   CHECK(rig.laser.serial_counters().stalls == 1);
+  CHECK(rig.laser.serial_counters().restarts == 1);
 }
