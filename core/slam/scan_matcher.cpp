@@ -207,7 +207,43 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
     beams_[count_++] = {(mount.x + r * c) * inv_res, (mount.y + r * s) * inv_res, (mount.x + back * c) * inv_res,
                         (mount.y + back * s) * inv_res};
   }
+  if (p_.refine_to_lines) estimate_normals(p_.normal_reach * inv_res);
   for (Window& w : windows_) w.cached = false;
+}
+
+void ScanMatcher::estimate_normals(double reach) {
+  // Each endpoint's surface normal from the endpoints of up to two beams on either side that lie
+  // within `reach` per beam of it: the direction of least spread of those points. Too few points,
+  // or points that do not lie on a line (a corner, clutter), give none.
+  constexpr int kSide = 2;
+  const int n = static_cast<int>(count_);
+  for (int i = 0; i < n; ++i) {
+    const Beam& b = beams_[static_cast<std::size_t>(i)];
+    double sx = 0.0, sy = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+    int points = 0;
+    for (int j = std::max(0, i - kSide); j <= std::min(n - 1, i + kSide); ++j) {
+      const Beam& o = beams_[static_cast<std::size_t>(j)];
+      const double dx = o.hit_x - b.hit_x, dy = o.hit_y - b.hit_y;
+      const double limit = reach * std::abs(j - i);
+      if (dx * dx + dy * dy > limit * limit && j != i) continue;
+      sx += dx;
+      sy += dy;
+      sxx += dx * dx;
+      sxy += dx * dy;
+      syy += dy * dy;
+      ++points;
+    }
+    normals_[static_cast<std::size_t>(i)] = {0.0f, 0.0f};
+    if (points < 3) continue;
+    const double inv = 1.0 / points;
+    const double a = sxx * inv - sx * inv * sx * inv, c = syy * inv - sy * inv * sy * inv;
+    const double bxy = sxy * inv - sx * inv * sy * inv;
+    const double mid = 0.5 * (a + c), half = std::sqrt(0.25 * (a - c) * (a - c) + bxy * bxy);
+    const double small = mid - half, large = mid + half;
+    if (!(large > 0.0) || small > p_.normal_flatness * large) continue;
+    const double phi = 0.5 * std::atan2(2.0 * bxy, a - c);  // the line's direction
+    normals_[static_cast<std::size_t>(i)] = {static_cast<float>(-std::sin(phi)), static_cast<float>(std::cos(phi))};
+  }
 }
 
 namespace {
@@ -294,7 +330,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
   for (std::size_t i = 0; i < count_; i += stride) {
     const Beam& b = beams_[i];
     if (far) {
-      sink.beam(b, kNoMatch, 0.0, 0.0, /*direct=*/true);
+      sink.beam(i, b, kNoMatch, 0.0, 0.0, /*direct=*/true);
       continue;
     }
     const auto [gx, gy, hx, hy, ox, oy] = beam_cells(f, b);
@@ -314,10 +350,10 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
         const std::array<float, 2>& mean = w->mean[static_cast<std::size_t>(bit)];
         take_nearer(gx, gy, mean[0], mean[1], best, best_x, best_y);
       }
-      sink.beam(b, best, best_x, best_y, /*direct=*/false);
+      sink.beam(i, b, best, best_x, best_y, /*direct=*/false);
     } else {
       best = direct_beam(reader, k, hx, hy, ox, oy, gx, gy, best_x, best_y);
-      sink.beam(b, best, best_x, best_y, /*direct=*/true);
+      sink.beam(i, b, best, best_x, best_y, /*direct=*/true);
     }
   }
 }
@@ -331,7 +367,7 @@ struct ScoreSink {
   BeamScorer<kTerms> scorer;
   MatchResult out{};
   template <class B>
-  void beam(const B&, double best, double, double, bool direct) {
+  void beam(std::size_t, const B&, double best, double, double, bool direct) {
     ++out.used;
     out.direct += direct ? 1u : 0u;
     scorer.add(out, best);
@@ -346,7 +382,7 @@ struct AlignSink {
   MatchResult out{};
   double w = 0, px = 0, py = 0, qx = 0, qy = 0, dot = 0, cross = 0;
   template <class B>
-  void beam(const B& b, double best, double mx, double my, bool direct) {
+  void beam(std::size_t, const B& b, double best, double mx, double my, bool direct) {
     ++out.used;
     out.direct += direct ? 1u : 0u;
     const double wi = scorer.add(out, best);
@@ -357,6 +393,94 @@ struct AlignSink {
     qy += wi * my;
     dot += wi * (b.hit_x * mx + b.hit_y * my);
     cross += wi * (b.hit_x * my - b.hit_y * mx);
+  }
+  // The rigid motion that maximises the quadratic bound for this pairing, in closed form;
+  // false when no beam paired.
+  bool next_pose(const GridGeometry& g, const Pose2&, Pose2& next) const {
+    if (!(w > 0.0)) return false;
+    const double inv = 1.0 / w;
+    const double pxm = px * inv, pym = py * inv, qxm = qx * inv, qym = qy * inv;
+    const double a = dot - w * (pxm * qxm + pym * qym);
+    const double b = cross - w * (pxm * qym - pym * qxm);
+    const double theta = std::atan2(b, a);
+    const double c = std::cos(theta), s = std::sin(theta);
+    next = {g.origin_x + (qxm - (c * pxm - s * pym)) * g.resolution,
+            g.origin_y + (qym - (s * pxm + c * pym)) * g.resolution, theta};
+    return true;
+  }
+};
+
+// Gauss-Newton sums of the point-to-line alignment: each endpoint's residual to its matched cell
+// mean is taken along the scan's local surface normal (rotated into the map by the pose), plus
+// `along` times the full residual, which pins the motion along walls that point-to-line leaves
+// free (a corridor). Beams without a normal (corners, isolated points) count point-to-point.
+// Poses are in cells: g = t + R(theta) p for an endpoint p in the robot frame.
+struct LineAlignSink {
+  static constexpr bool kWantsMean = true;
+  BeamScorer<MatchTerms::kScore> scorer;
+  Frame f;
+  const std::array<float, 2>* normals;  // per prepared beam, robot frame; (0, 0): none
+  double along;
+  MatchResult out{};
+  double w = 0;
+  double h00 = 0, h01 = 0, h02 = 0, h11 = 0, h12 = 0, h22 = 0;  // J^T W J
+  double g0 = 0, g1 = 0, g2 = 0;                                // J^T W r
+  template <class B>
+  [[gnu::always_inline]] void beam(std::size_t i, const B& b, double best, double mx, double my, bool direct) {
+    ++out.used;
+    out.direct += direct ? 1u : 0u;
+    const double wi = scorer.add(out, best);
+    if (!(wi > 0.0)) return;
+    w += wi;
+    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
+    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
+    const double ex = gx - mx, ey = gy - my;
+    const double jx = f.py - gy, jy = gx - f.px;  // d g / d theta
+    const std::array<float, 2>& m = normals[i];
+    const bool line = m[0] != 0.0f || m[1] != 0.0f;
+    if (line) {
+      // J = (nx, ny, n . dg/dtheta), r = n . e
+      const double nx = f.c * m[0] - f.s * m[1], ny = f.s * m[0] + f.c * m[1];
+      const double nj = nx * jx + ny * jy, r = nx * ex + ny * ey;
+      h00 += wi * nx * nx;
+      h01 += wi * nx * ny;
+      h02 += wi * nx * nj;
+      h11 += wi * ny * ny;
+      h12 += wi * ny * nj;
+      h22 += wi * nj * nj;
+      g0 += wi * nx * r;
+      g1 += wi * ny * r;
+      g2 += wi * nj * r;
+      if (!(along > 0.0)) return;
+    }
+    // The point-to-point share, J = (1, 0, jx) and (0, 1, jy), the zero terms left out.
+    const double a = line ? wi * along : wi;
+    h00 += a;
+    h02 += a * jx;
+    h22 += a * jx * jx;
+    g0 += a * ex;
+    g2 += a * jx * ex;
+    h11 += a;
+    h12 += a * jy;
+    h22 += a * jy * jy;
+    g1 += a * ey;
+    g2 += a * jy * ey;
+  }
+  // `at` moved by the Gauss-Newton step; false when no beam paired or the system is singular.
+  bool next_pose(const GridGeometry& g, const Pose2& at, Pose2& next) const {
+    if (!(w > 0.0)) return false;
+    // Cofactors of the symmetric 3 x 3 matrix.
+    const double c00 = h11 * h22 - h12 * h12, c01 = h02 * h12 - h01 * h22, c02 = h01 * h12 - h02 * h11;
+    const double det = h00 * c00 + h01 * c01 + h02 * c02;
+    if (!(std::abs(det) > 1e-12 * (h00 * h11 * h22 + 1e-300))) return false;
+    const double c11 = h00 * h22 - h02 * h02, c12 = h01 * h02 - h00 * h12, c22 = h00 * h11 - h01 * h01;
+    const double inv = -1.0 / det;
+    const double dx = inv * (c00 * g0 + c01 * g1 + c02 * g2);  // cells
+    const double dy = inv * (c01 * g0 + c11 * g1 + c12 * g2);
+    const double dt = inv * (c02 * g0 + c12 * g1 + c22 * g2);  // rad
+    if (!(std::isfinite(dx) && std::isfinite(dy) && std::isfinite(dt))) return false;
+    next = {at.x + dx * g.resolution, at.y + dy * g.resolution, normalize_angle(at.theta + dt)};
+    return true;
   }
 };
 
@@ -577,39 +701,45 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
   Pose2 best_pose = start;
   MatchResult best{};
   best.score = -1.0;
-  for (int it = 0; it <= iterations; ++it) {
-    AlignSink sink{scorer};
+  // Every beam at `current` paired into a fresh sink, the cache re-anchored first when it no
+  // longer serves the pose; its score and the next pose.
+  const auto pair = [&](auto make, Pose2& next, bool& stepped) {
+    auto sink = make();
     visit(map, current, 1, !windows_.empty(), sink);
     ++evaluations;
     if (cache_stale(sink.out)) {
       anchor(map, current);
-      sink = AlignSink{scorer};
+      sink = make();
       visit(map, current, 1, !windows_.empty(), sink);
     }
-    // Each step maximises a quadratic bound of the kernel sum for the current pairing, so the
-    // score rises while the pairing holds. Along a wall the pairing slides from cell mean to cell
-    // mean and a step can lose a little; stopping there left a 5 mm mean and a 7 mrad worst
-    // heading error on the synthetic test, where running on to convergence gives 4 mm and
-    // 3.7 mrad: run on and keep the best.
-    if (sink.out.score > best.score) {
-      best = sink.out;
+    stepped = sink.next_pose(g, current, next);
+    return sink.out;
+  };
+  for (int it = 0; it <= iterations; ++it) {
+    Pose2 next = current;
+    bool stepped = false;
+    const MatchResult scored =
+        p_.refine_to_lines
+            ? pair([&] { return LineAlignSink{scorer, frame_of(g, current), normals_.data(), p_.refine_along}; }, next,
+                   stepped)
+            : pair([&] { return AlignSink{scorer}; }, next, stepped);
+    // Each step fits the current pairing, so the score rises while the pairing holds. Where the
+    // pairing changes (an endpoint finds another cell mean) a step can lose a little; stopping
+    // there left a 5 mm mean and a 7 mrad worst heading error on the synthetic test with the
+    // point-to-point step, where running on to convergence gives 4 mm and 3.7 mrad: run on and
+    // keep the best.
+    if (scored.score > best.score) {
+      best = scored;
       best_pose = current;
     }
-    if (it == iterations || sink.w <= 0.0) break;
-    const double inv = 1.0 / sink.w;
-    const double pxm = sink.px * inv, pym = sink.py * inv, qxm = sink.qx * inv, qym = sink.qy * inv;
-    const double a = sink.dot - sink.w * (pxm * qxm + pym * qym);
-    const double b = sink.cross - sink.w * (pxm * qym - pym * qxm);
-    const double theta = std::atan2(b, a);
-    const double c = std::cos(theta), s = std::sin(theta);
-    const Pose2 next{g.origin_x + (qxm - (c * pxm - s * pym)) * g.resolution,
-                     g.origin_y + (qym - (s * pxm + c * pym)) * g.resolution, theta};
+    if (it == iterations || !stepped) break;
     if (std::hypot(next.x - start.x, next.y - start.y) > p_.refine_max_shift ||
         std::abs(normalize_angle(next.theta - start.theta)) > p_.refine_max_turn) {
       break;  // not a refinement any more: the pairing has degenerated
     }
-    const bool converged = std::abs(next.x - current.x) < 1e-4 && std::abs(next.y - current.y) < 1e-4 &&
-                           std::abs(normalize_angle(next.theta - current.theta)) < 1e-4;
+    const bool converged = std::abs(next.x - current.x) < p_.refine_tolerance &&
+                           std::abs(next.y - current.y) < p_.refine_tolerance &&
+                           std::abs(normalize_angle(next.theta - current.theta)) < p_.refine_angular_tolerance;
     current = next;
     if (converged) break;
   }

@@ -49,7 +49,7 @@ struct ScanMatcherParams {
   int climb_stride = 2;
   // After the climb on the wide kernel, an alignment from its result on the sharp kernel
   // exp(-d^2 / refine_sigma) (0: none): each endpoint is paired with the mean of its best cell,
-  // the rigid motion that maximises the kernel-weighted fit is solved in closed form, and that
+  // weighted by the kernel, the pose is moved to fit the pairs (refine_to_lines below), and that
   // repeats until the pose stops moving (at most refine_iterations times); the best-scoring
   // pose wins. The wide kernel is nearly
   // flat inside its window (0.9-1.0 per matched beam), so it mostly counts matched beams and its
@@ -58,6 +58,14 @@ struct ScanMatcherParams {
   // Values from ten-seed runs on Intel (docs/benchmarks/slam.md).
   double refine_sigma = 0.0025;  // m^2
   int refine_iterations = 20;
+  // The alignment has settled when a pass moves the pose by less than refine_tolerance in x and
+  // y (m) and refine_angular_tolerance in heading (rad). The heading settles slowest: where it
+  // is seen only by beams that pair once it is nearly right (a corridor ahead), a pass turns the
+  // pose by a fraction of a milliradian. Point-to-point needs 1e-4 for both (1e-3 lost accuracy
+  // on Intel); point-to-line 1e-3 m, but a 1e-3 rad heading tolerance lost FHW seeds and the
+  // corridor test, and 3e-4 lost an Intel seed (docs/benchmarks/slam.md).
+  double refine_tolerance = 1e-3;           // m
+  double refine_angular_tolerance = 1e-4;   // rad
   // The alignment refines the climb's pose by a cell or two. Where its pairing degenerates (few
   // pairs, most on one wall of a long corridor) one closed-form step can leap metres: on MIT
   // Killian under the perturbation benchmark 337 alignments of one run moved more than 0.3 m,
@@ -66,6 +74,20 @@ struct ScanMatcherParams {
   // alignment's start ends it; the best pose visited so far stands.
   double refine_max_shift = 0.3;  // m
   double refine_max_turn = 0.2;   // rad
+  // The alignment's model. Point-to-point (false) solves the rigid motion that pulls each
+  // endpoint onto its cell mean, in closed form; along a wall the cell means then tug the
+  // endpoints sideways, and an endpoint past a wall's mapped end pulls towards its last cell.
+  // Point-to-line (true) takes each residual along the scan's local surface normal
+  // (Gauss-Newton), plus refine_along times the full residual, which keeps the motion along a
+  // featureless corridor determined. Chosen on Intel, the perturbed ACES and FHW and the
+  // simulator (docs/benchmarks/slam.md, "The alignment to lines").
+  bool refine_to_lines = true;
+  double refine_along = 0.3;
+  // Surface normals from the endpoints of the two beams on either side within normal_reach of
+  // it per beam step; the points must lie on a line: the spread across it at most
+  // normal_flatness times the spread along it (both variances).
+  double normal_reach = 0.3;       // m
+  double normal_flatness = 0.05;
   // Before hill climbing, headings within +-search_range of the start are tried in steps of
   // search_step on every search_stride-th beam, and the climb starts from the best: raw odometry
   // heading errors of 10-25 deg between updates (Intel) are outside hill climbing's basin.
@@ -194,6 +216,8 @@ class ScanMatcher {
   // solve the kernel-weighted rigid alignment in closed form, repeat until it settles; best pose wins.
   Pose2 align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
               std::uint32_t& evaluations);
+  // normals_ of the prepared beams (see normal_reach), reach in cells.
+  void estimate_normals(double reach);
   // Climb and alignment from `start` (the cache anchored there first).
   Pose2 climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
   // The heading search's local maxima to climb, best first (see heading_peaks); returns how many.
@@ -227,6 +251,7 @@ class ScanMatcher {
 
   ScanMatcherParams p_;
   std::array<Beam, config::kMaxBeams> beams_{};
+  std::array<std::array<float, 2>, config::kMaxBeams> normals_{};  // robot frame; (0, 0): none
   std::size_t count_ = 0;
   double resolution_ = 0.05;
   std::span<Window> windows_{};

@@ -113,11 +113,100 @@ TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth th
   }
   INFO("mean position error: wide " << wide_sum / trials << " m, refined " << refined_sum / trials << " m; refined worst "
                                      << refined_worst << " m, " << refined_worst_theta << " rad");
-  // (Measured: wide 26 mm mean; aligned 4.0 mm mean, 11.7 mm / 3.7 mrad worst.)
+  // (Measured: wide 26 mm mean; aligned 3.5 mm mean, 7.0 mm / 2.6 mrad worst; point-to-point
+  // alignment: 4.0 mm, 11.7 mm / 3.7 mrad.)
   CHECK(refined_sum < 0.25 * wide_sum);
   CHECK(refined_sum / trials < 0.006);
   CHECK(refined_worst < 0.02);
   CHECK(refined_worst_theta < 0.005);
+}
+
+TEST_CASE("scan matcher: the point-to-line alignment settles in fewer passes than point-to-point, as close", "[matcher]") {
+  MatcherFixture f;
+  hal::TimeUs t = f.build_map();
+  core::ScanMatcherParams to_points;
+  to_points.refine_to_lines = false;
+  to_points.refine_tolerance = 1e-4;  // what point-to-point needs (scan_matcher.hpp)
+  to_points.refine_angular_tolerance = 1e-4;
+  core::ScanMatcher points(to_points);
+  core::ScanMatcher lines;
+  REQUIRE(lines.params().refine_to_lines);
+  core::Rng rng(5);
+  double points_error = 0.0, lines_error = 0.0;
+  std::uint32_t points_evals = 0, lines_evals = 0;
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    points.prepare(scan, {}, 0.05);
+    lines.prepare(scan, {}, 0.05);
+    for (int k = 0; k < 8; ++k) {
+      const core::Pose2 start{truth.x + 0.06 * rng.gaussian(), truth.y + 0.06 * rng.gaussian(),
+                              truth.theta + 0.03 * rng.gaussian()};
+      core::MatchResult r;
+      std::uint32_t evals = 0;
+      const core::Pose2 a = points.optimize(f.map, start, 0.0, r, evals);
+      points_evals += evals;
+      const core::Pose2 b = lines.optimize(f.map, start, 0.0, r, evals);
+      lines_evals += evals;
+      points_error += std::hypot(a.x - truth.x, a.y - truth.y);
+      lines_error += std::hypot(b.x - truth.x, b.y - truth.y);
+    }
+  }
+  INFO("point-to-point: " << points_error / 24 << " m mean, " << points_evals << " evaluations; point-to-line: "
+                          << lines_error / 24 << " m, " << lines_evals << " evaluations");
+  // (Measured: 4.9 mm in 1130 evaluations against 3.6 mm in 960, climbs included.)
+  CHECK(lines_evals < points_evals);
+  CHECK(lines_error <= points_error);
+}
+
+TEST_CASE("scan matcher: in a featureless corridor the point-to-line alignment fixes the cross-track offset and stays finite", "[matcher]") {
+  // 60 m x 2 m: beyond the 30 m usable range no corridor end is seen, so every normal points
+  // across and motion along the corridor is pinned only by refine_along's point-to-point share.
+  test_support::BoxWorld corridor(1200, 40);
+  std::vector<std::byte> buffer(std::size_t{8} << 20);
+  core::Arena arena{buffer};
+  core::SlamPatchPool pool;
+  core::SlamMap map;
+  REQUIRE(pool.init(arena, 128, core::SlamCell{}, "t") == core::Status::kOk);
+  core::GridGeometry mg = corridor.g;
+  mg.width = 1216;
+  mg.height = 64;
+  REQUIRE(map.init(arena, pool, mg) == core::Status::kOk);
+  sim::SimLaser laser;
+  sim::LaserSpec spec = sim::LaserSpec::sick_lms();
+  spec.dropout_probability = 0.0;
+  REQUIRE(laser.init(corridor.view(), spec, 3, {}));
+  hal::TimeUs t = 0;
+  const auto scan_at = [&](const core::Pose2& p) {
+    laser.tick(t, p);
+    hal::LaserScan s;
+    REQUIRE(laser.read(t, s) == hal::ReadStatus::kOk);
+    t += 200'000;
+    return s;
+  };
+  for (const double x : {26.0, 28.0, 30.0, 32.0, 34.0}) {
+    const core::Pose2 p{x, 1.0, 0.0};
+    map.integrate(scan_at(p), p, {});
+  }
+  const core::Pose2 truth{30.2, 1.0, 0.0};
+  const hal::LaserScan scan = scan_at(truth);
+  for (const double along : {0.1, 0.0}) {
+    core::ScanMatcherParams params;
+    params.refine_along = along;
+    core::ScanMatcher matcher(params);
+    matcher.prepare(scan, {}, 0.05);
+    core::MatchResult r;
+    std::uint32_t evals = 0;
+    const core::Pose2 found = matcher.optimize(map, {truth.x + 0.02, truth.y + 0.04, truth.theta + 0.02}, 0.0, r, evals);
+    INFO("refine_along " << along << ": off by " << found.x - truth.x << " " << found.y - truth.y << " "
+                         << found.theta - truth.theta);
+    REQUIRE(std::isfinite(found.x));
+    REQUIRE(std::isfinite(found.y));
+    REQUIRE(std::isfinite(found.theta));
+    CHECK(std::abs(found.y - truth.y) < 0.01);
+    CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.005);
+    CHECK(std::abs(found.x - truth.x) < 0.15);
+  }
 }
 
 TEST_CASE("scan matcher: the alignment started at the true pose stays there", "[matcher]") {
