@@ -29,6 +29,13 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
     return Status::kInvalidArgument;
   }
+  const ScanMatcherParams& m = p.matcher;
+  if (!(m.refine_tolerance >= 0.0 && m.refine_tolerance <= 1.0) ||
+      !(m.refine_angular_tolerance >= 0.0 && m.refine_angular_tolerance <= 1.0) ||
+      !(m.refine_along >= 0.0 && m.refine_along <= 1e6) || !(m.normal_reach > 0.0 && m.normal_reach <= 100.0) ||
+      !(m.normal_flatness >= 0.0 && m.normal_flatness <= 1.0)) {
+    return Status::kInvalidArgument;
+  }
   params_ = p;
   full_rule_ = FullCellRule(p.fullness);
   motion_ = OdometryMotionModel(p.motion);

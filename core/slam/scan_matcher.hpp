@@ -213,7 +213,8 @@ class ScanMatcher {
   template <MatchTerms kTerms>
   bool score_lanes(const SlamMap& map, const Pose2* poses, std::size_t count, std::size_t stride, MatchResult* out) const;
   // Alignment on the kernel exp(-d^2 / sigma): pair each endpoint with its nearest cell mean,
-  // solve the kernel-weighted rigid alignment in closed form, repeat until it settles; best pose wins.
+  // fit the pose to the kernel-weighted pairs (to lines or to points, refine_to_lines), repeat
+  // until it settles; the best pose wins.
   Pose2 align(const SlamMap& map, const Pose2& start, double sigma, int iterations, MatchResult& result,
               std::uint32_t& evaluations);
   // normals_ of the prepared beams (see normal_reach), reach in cells.

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <set>
 #include <vector>
@@ -100,6 +101,25 @@ TEST_CASE("rbpf: the observation gain divides the log weights", "[rbpf]") {
   bad.observation_gain = 0.0;
   core::Rbpf other;
   CHECK(other.init(sharp.arena, bad) == core::Status::kInvalidArgument);
+}
+
+TEST_CASE("rbpf: absurd alignment parameters are refused", "[rbpf]") {
+  std::vector<std::byte> buffer(std::size_t{1} << 20);
+  core::Arena arena{buffer};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto refused = [&](auto&& spoil) {
+    core::RbpfParams p;
+    spoil(p.matcher);
+    core::Rbpf filter;
+    return filter.init(arena, p) == core::Status::kInvalidArgument;
+  };
+  CHECK(refused([](core::ScanMatcherParams& m) { m.refine_tolerance = -1e-3; }));
+  CHECK(refused([&](core::ScanMatcherParams& m) { m.refine_angular_tolerance = nan; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.refine_along = -0.3; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.normal_reach = 0.0; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.normal_reach = -0.3; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.normal_flatness = 2.0; }));
+  CHECK_FALSE(refused([](core::ScanMatcherParams&) {}));
 }
 
 TEST_CASE("rbpf: scan matching corrects biased odometry on synthetic scans", "[rbpf]") {
