@@ -53,6 +53,37 @@ struct MatcherFixture {
     return s;
   }
 };
+
+// Seeded starts around a true pose: `count` of them, Gaussian with these sigmas.
+struct Perturbation {
+  int count;
+  double xy, theta;  // m, rad
+};
+
+// Both matchers optimised from the same seeded starts around each of three true poses in the
+// fixture's room, whose map this builds first. visit(truth, start, a's pose, a's evaluations,
+// b's pose, b's evaluations) for each start; a runs first.
+template <class Visit>
+void optimize_both_from_perturbed_starts(MatcherFixture& f, core::ScanMatcher& a, core::ScanMatcher& b,
+                                         std::uint64_t seed, Perturbation spread, double rotation_range, Visit&& visit) {
+  hal::TimeUs t = f.build_map();
+  core::Rng rng(seed);
+  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
+    const hal::LaserScan scan = f.scan_at(truth, t);
+    t += 200'000;
+    a.prepare(scan, {}, 0.05);
+    b.prepare(scan, {}, 0.05);
+    for (int k = 0; k < spread.count; ++k) {
+      const core::Pose2 start{truth.x + spread.xy * rng.gaussian(), truth.y + spread.xy * rng.gaussian(),
+                              truth.theta + spread.theta * rng.gaussian()};
+      core::MatchResult r;
+      std::uint32_t a_evals = 0, b_evals = 0;
+      const core::Pose2 pa = a.optimize(f.map, start, rotation_range, r, a_evals);
+      const core::Pose2 pb = b.optimize(f.map, start, rotation_range, r, b_evals);
+      visit(truth, start, pa, a_evals, pb, b_evals);
+    }
+  }
+}
 }  // namespace
 
 TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]") {
@@ -81,39 +112,27 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
 
 TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth than the wide climb", "[matcher]") {
   MatcherFixture f;
-  hal::TimeUs t = f.build_map();
   core::ScanMatcherParams wide_only;
   wide_only.refine_sigma = 0.0;
   core::ScanMatcher wide(wide_only);
   core::ScanMatcher refined;  // defaults: the wide climb, then the sharp-kernel alignment
   REQUIRE(refined.params().refine_sigma > 0.0);
-  core::Rng rng(11);
   double wide_sum = 0.0, refined_sum = 0.0, refined_worst = 0.0, refined_worst_theta = 0.0;
   int trials = 0;
-  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
-    const hal::LaserScan scan = f.scan_at(truth, t);
-    t += 200'000;
-    wide.prepare(scan, {}, 0.05);
-    refined.prepare(scan, {}, 0.05);
-    for (int k = 0; k < 8; ++k) {
-      const core::Pose2 start{truth.x + 0.06 * rng.gaussian(), truth.y + 0.06 * rng.gaussian(),
-                              truth.theta + 0.03 * rng.gaussian()};
-      core::MatchResult r;
-      std::uint32_t evals = 0;
-      const core::Pose2 a = wide.optimize(f.map, start, 0.1, r, evals);
-      const core::Pose2 b = refined.optimize(f.map, start, 0.1, r, evals);
-      const double ea = std::hypot(a.x - truth.x, a.y - truth.y);
-      const double eb = std::hypot(b.x - truth.x, b.y - truth.y);
-      wide_sum += ea;
-      refined_sum += eb;
-      refined_worst = std::max(refined_worst, eb);
-      refined_worst_theta = std::max(refined_worst_theta, std::abs(core::normalize_angle(b.theta - truth.theta)));
-      ++trials;
-    }
-  }
+  optimize_both_from_perturbed_starts(
+      f, wide, refined, 11, {8, 0.06, 0.03}, 0.1,
+      [&](const core::Pose2& truth, const core::Pose2&, const core::Pose2& a, std::uint32_t, const core::Pose2& b,
+          std::uint32_t) {
+        const double eb = std::hypot(b.x - truth.x, b.y - truth.y);
+        wide_sum += std::hypot(a.x - truth.x, a.y - truth.y);
+        refined_sum += eb;
+        refined_worst = std::max(refined_worst, eb);
+        refined_worst_theta = std::max(refined_worst_theta, std::abs(core::normalize_angle(b.theta - truth.theta)));
+        ++trials;
+      });
   INFO("mean position error: wide " << wide_sum / trials << " m, refined " << refined_sum / trials << " m; refined worst "
                                      << refined_worst << " m, " << refined_worst_theta << " rad");
-  // (Measured: wide 26 mm mean; aligned 3.5 mm mean, 7.0 mm / 2.6 mrad worst; point-to-point
+  // (Measured: wide 26 mm mean; aligned 3.5 mm mean, 6.9 mm / 2.3 mrad worst; point-to-point
   // alignment: 4.0 mm, 11.7 mm / 3.7 mrad.)
   CHECK(refined_sum < 0.25 * wide_sum);
   CHECK(refined_sum / trials < 0.006);
@@ -123,7 +142,6 @@ TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth th
 
 TEST_CASE("scan matcher: the point-to-line alignment settles in fewer passes than point-to-point, as close", "[matcher]") {
   MatcherFixture f;
-  hal::TimeUs t = f.build_map();
   core::ScanMatcherParams to_points;
   to_points.refine_to_lines = false;
   to_points.refine_tolerance = 1e-4;  // what point-to-point needs (scan_matcher.hpp)
@@ -131,30 +149,20 @@ TEST_CASE("scan matcher: the point-to-line alignment settles in fewer passes tha
   core::ScanMatcher points(to_points);
   core::ScanMatcher lines;
   REQUIRE(lines.params().refine_to_lines);
-  core::Rng rng(5);
   double points_error = 0.0, lines_error = 0.0;
   std::uint32_t points_evals = 0, lines_evals = 0;
-  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
-    const hal::LaserScan scan = f.scan_at(truth, t);
-    t += 200'000;
-    points.prepare(scan, {}, 0.05);
-    lines.prepare(scan, {}, 0.05);
-    for (int k = 0; k < 8; ++k) {
-      const core::Pose2 start{truth.x + 0.06 * rng.gaussian(), truth.y + 0.06 * rng.gaussian(),
-                              truth.theta + 0.03 * rng.gaussian()};
-      core::MatchResult r;
-      std::uint32_t evals = 0;
-      const core::Pose2 a = points.optimize(f.map, start, 0.0, r, evals);
-      points_evals += evals;
-      const core::Pose2 b = lines.optimize(f.map, start, 0.0, r, evals);
-      lines_evals += evals;
-      points_error += std::hypot(a.x - truth.x, a.y - truth.y);
-      lines_error += std::hypot(b.x - truth.x, b.y - truth.y);
-    }
-  }
+  optimize_both_from_perturbed_starts(
+      f, points, lines, 5, {8, 0.06, 0.03}, 0.0,
+      [&](const core::Pose2& truth, const core::Pose2&, const core::Pose2& a, std::uint32_t a_evals, const core::Pose2& b,
+          std::uint32_t b_evals) {
+        points_error += std::hypot(a.x - truth.x, a.y - truth.y);
+        lines_error += std::hypot(b.x - truth.x, b.y - truth.y);
+        points_evals += a_evals;
+        lines_evals += b_evals;
+      });
   INFO("point-to-point: " << points_error / 24 << " m mean, " << points_evals << " evaluations; point-to-line: "
                           << lines_error / 24 << " m, " << lines_evals << " evaluations");
-  // (Measured: 4.9 mm in 1130 evaluations against 3.6 mm in 960, climbs included.)
+  // (Measured: 4.9 mm in 1130 evaluations against 3.9 mm in 1012, climbs included.)
   CHECK(lines_evals < points_evals);
   CHECK(lines_error <= points_error);
 }
@@ -190,7 +198,7 @@ TEST_CASE("scan matcher: in a featureless corridor the point-to-line alignment f
   }
   const core::Pose2 truth{30.2, 1.0, 0.0};
   const hal::LaserScan scan = scan_at(truth);
-  for (const double along : {0.1, 0.0}) {
+  for (const double along : {core::ScanMatcherParams{}.refine_along, 0.0}) {  // the default, and none
     core::ScanMatcherParams params;
     params.refine_along = along;
     core::ScanMatcher matcher(params);
@@ -292,41 +300,31 @@ TEST_CASE("scan matcher: the alignment never moves the pose beyond its bounds", 
 
 TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit on every beam wins", "[matcher]") {
   MatcherFixture f;
-  hal::TimeUs t = f.build_map();
   core::ScanMatcherParams one_peak;
   one_peak.heading_peaks = 1;
   core::ScanMatcherParams many_peaks;
   many_peaks.heading_peaks = core::ScanMatcher::kMaxHeadingPeaks;
   many_peaks.peak_ratio = 0.01;  // every other local maximum qualifies
   core::ScanMatcher single(one_peak), many(many_peaks);
-  core::Rng rng(3);
   int wins = 0;
-  for (const core::Pose2& truth : {core::Pose2{6.0, 4.5, 0.3}, core::Pose2{4.0, 5.5, -1.2}, core::Pose2{9.0, 3.0, 2.5}}) {
-    const hal::LaserScan scan = f.scan_at(truth, t);
-    t += 200'000;
-    single.prepare(scan, {}, 0.05);
-    many.prepare(scan, {}, 0.05);
-    for (int k = 0; k < 6; ++k) {
-      const core::Pose2 start{truth.x + 0.05 * rng.gaussian(), truth.y + 0.05 * rng.gaussian(),
-                              truth.theta + 0.2 * rng.gaussian()};
-      core::MatchResult r1, r2;
-      std::uint32_t e1 = 0, e2 = 0;
-      const std::uint64_t won_before = many.second_wins();
-      const core::Pose2 a = single.optimize(f.map, start, 0.35, r1, e1);
-      const core::Pose2 b = many.optimize(f.map, start, 0.35, r2, e2);
-      const double fit_a = single.evaluate(f.map, a).score, fit_b = many.evaluate(f.map, b).score;
-      INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << fit_a << ", many " << fit_b);
-      CHECK(fit_b >= fit_a);
-      CHECK(e2 > e1);
-      if (many.second_wins() > won_before) {
-        ++wins;
-        CHECK(fit_b > fit_a);
-      } else {
-        CHECK(b.x == a.x);  // the first peak's result, unchanged
-        CHECK(b.theta == a.theta);
-      }
-    }
-  }
+  std::uint64_t won_before = 0;
+  optimize_both_from_perturbed_starts(
+      f, single, many, 3, {6, 0.05, 0.2}, 0.35,
+      [&](const core::Pose2&, const core::Pose2& start, const core::Pose2& a, std::uint32_t e1, const core::Pose2& b,
+          std::uint32_t e2) {
+        const double fit_a = single.evaluate(f.map, a).score, fit_b = many.evaluate(f.map, b).score;
+        INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << fit_a << ", many " << fit_b);
+        CHECK(fit_b >= fit_a);
+        CHECK(e2 > e1);
+        if (many.second_wins() > won_before) {
+          ++wins;
+          CHECK(fit_b > fit_a);
+        } else {
+          CHECK(b.x == a.x);  // the first peak's result, unchanged
+          CHECK(b.theta == a.theta);
+        }
+        won_before = many.second_wins();
+      });
   CHECK(many.second_starts() == 18);
   CHECK(single.second_starts() == 0);
   INFO("another peak won " << wins << " of " << many.second_starts());
