@@ -207,7 +207,8 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
     beams_[count_++] = {(mount.x + r * c) * inv_res, (mount.y + r * s) * inv_res, (mount.x + back * c) * inv_res,
                         (mount.y + back * s) * inv_res};
   }
-  if (p_.refine_to_lines) estimate_normals(p_.normal_reach * inv_res);
+  const bool aligns_to_lines = p_.refine_to_lines && p_.refine_sigma > 0.0 && p_.refine_iterations > 0;
+  if (aligns_to_lines) estimate_normals(p_.normal_reach * inv_res);
   for (Window& w : windows_) w.cached = false;
 }
 
@@ -330,7 +331,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
   for (std::size_t i = 0; i < count_; i += stride) {
     const Beam& b = beams_[i];
     if (far) {
-      sink.beam(i, b, kNoMatch, 0.0, 0.0, /*direct=*/true);
+      sink.beam(i, b, 0.0, 0.0, kNoMatch, 0.0, 0.0, /*direct=*/true);
       continue;
     }
     const auto [gx, gy, hx, hy, ox, oy] = beam_cells(f, b);
@@ -350,10 +351,10 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
         const std::array<float, 2>& mean = w->mean[static_cast<std::size_t>(bit)];
         take_nearer(gx, gy, mean[0], mean[1], best, best_x, best_y);
       }
-      sink.beam(i, b, best, best_x, best_y, /*direct=*/false);
+      sink.beam(i, b, gx, gy, best, best_x, best_y, /*direct=*/false);
     } else {
       best = direct_beam(reader, k, hx, hy, ox, oy, gx, gy, best_x, best_y);
-      sink.beam(i, b, best, best_x, best_y, /*direct=*/true);
+      sink.beam(i, b, gx, gy, best, best_x, best_y, /*direct=*/true);
     }
   }
 }
@@ -367,7 +368,7 @@ struct ScoreSink {
   BeamScorer<kTerms> scorer;
   MatchResult out{};
   template <class B>
-  void beam(std::size_t, const B&, double best, double, double, bool direct) {
+  void beam(std::size_t, const B&, double, double, double best, double, double, bool direct) {
     ++out.used;
     out.direct += direct ? 1u : 0u;
     scorer.add(out, best);
@@ -382,7 +383,7 @@ struct AlignSink {
   MatchResult out{};
   double w = 0, px = 0, py = 0, qx = 0, qy = 0, dot = 0, cross = 0;
   template <class B>
-  void beam(std::size_t, const B& b, double best, double mx, double my, bool direct) {
+  void beam(std::size_t, const B& b, double, double, double best, double mx, double my, bool direct) {
     ++out.used;
     out.direct += direct ? 1u : 0u;
     const double wi = scorer.add(out, best);
@@ -426,14 +427,13 @@ struct LineAlignSink {
   double h00 = 0, h01 = 0, h02 = 0, h11 = 0, h12 = 0, h22 = 0;  // J^T W J
   double g0 = 0, g1 = 0, g2 = 0;                                // J^T W r
   template <class B>
-  [[gnu::always_inline]] void beam(std::size_t i, const B& b, double best, double mx, double my, bool direct) {
+  [[gnu::always_inline]] void beam(std::size_t i, const B&, double gx, double gy, double best, double mx, double my,
+                                   bool direct) {
     ++out.used;
     out.direct += direct ? 1u : 0u;
     const double wi = scorer.add(out, best);
     if (!(wi > 0.0)) return;
     w += wi;
-    const double gx = f.px + f.c * b.hit_x - f.s * b.hit_y;
-    const double gy = f.py + f.s * b.hit_x + f.c * b.hit_y;
     const double ex = gx - mx, ey = gy - my;
     const double jx = f.py - gy, jy = gx - f.px;  // d g / d theta
     const std::array<float, 2>& m = normals[i];

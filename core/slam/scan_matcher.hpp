@@ -203,7 +203,8 @@ class ScanMatcher {
   Pose2 climb(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
   // The one evaluation loop behind every score: per beam, the nearest full cell mean in its window
   // (from the window cache with use_cache where it covers the beam, else read from the map; same
-  // arithmetic either way) goes to sink.beam(beam, d2 or kNoMatch, mean_x, mean_y, direct).
+  // arithmetic either way) goes to sink.beam(index, beam, endpoint_x, endpoint_y, d2 or kNoMatch,
+  // mean_x, mean_y, direct), the endpoint at `pose` in cells (0, 0 for a pose that sees nothing).
   template <class Sink>
   void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const;
   MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
