@@ -55,6 +55,8 @@ if(ONBOARD_TESTS)
              --stall-laser 8:2 --estop-at 16:2 ${HIL_LATENCY_BOUND} --out ${PROJECT_BINARY_DIR}/hil/faults)
     set_tests_properties(hil_scip_slam_60s hil_sick_slam_20s hil_faults_stall_estop PROPERTIES
         TIMEOUT 180 LABELS hil RUN_SERIAL FALSE)
+    # The step-bias diagnostic (tools/motion_bias.py) on a crafted pair with a known bias.
+    add_test(NAME motion_bias_self_test COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/motion_bias.py --self-test)
   endif()
 endif()
 
