@@ -13,8 +13,10 @@ does not.
 
 Both files hold `timestamp x y theta` lines (onboard's trajectory.txt; perturb_log --reference).
 With perturb_log --alpha 0,0,0,0 the odometry is the reference's own motion, so every
-difference is the matcher's. Malformed lines are counted and skipped; exit 2 when a file cannot
-be read or no step pairs up.
+difference is the matcher's. The steps must be well above the reference's own jitter: on
+FR079's 11 cm steps, the directions differ by 10 degrees on average, and the projection
+shortens every step (docs/benchmarks/slam.md). Malformed lines are counted and skipped; exit 2
+when a file cannot be read or no step pairs up.
 """
 import argparse
 import math
