@@ -257,6 +257,9 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double turn, do
                             Proposal& out) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   Pose2 start = predicted;
+  // Only a real turn renormalises: normalize_angle adds pi, which drops the low bits of a
+  // heading near 0 (1e-10 comes back as 1.00000008e-10), and the unguided start must stay the
+  // prediction to the bit.
   if (turn != 0.0) start.theta = normalize_angle(predicted.theta + turn);
   MatchResult match;
   std::uint32_t evaluations = 0;
