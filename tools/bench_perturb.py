@@ -7,7 +7,10 @@ documented model, docs/replay.md section 5) and writes relations between referen
 (every pair up to 5 scans apart plus 1000 seeded random far pairs). Then
   onboard --hal replay --log NOISY --mode slam --particles N --seed S
 runs (pinned to one core with taskset when available) and tools/eval/kummerle_eval scores its
-trajectory.txt, and the noisy odometry alone, against those relations. Prints a Markdown table.
+trajectory.txt, and the noisy odometry alone, against those relations. The relations are mostly
+short (scan pairs up to 5 apart), so their mean can stay near a metre while the map is globally
+broken; the ATE column is the root mean square position error against the whole reference
+trajectory after the best rigid fit (tools/motion_bias.py). Prints a Markdown table.
 
   tools/bench_perturb.py --build build [--datasets aces,fhw,fr079,killian] [--seeds 3]
                          [--particles 30] [--killian-particles 30,80] [--alpha A1,A2,A3,A4] [--cpu N]
@@ -27,6 +30,8 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import motion_bias  # noqa: E402  (the ATE, shared with the step-bias diagnostic)
 DATA = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "data"))
 LOGS = {
     "aces": "aces/aces_publicb.gfs.log",
@@ -43,6 +48,15 @@ RETIME = {"killian": "0.2"}
 # patch-handle table costs pool patches (firmware/run/slam_setup.cpp). The other logs fit the
 # default map.
 MAP_EXTENT = {"killian": ["--map-size", "272", "--map-centre", "-96,38"]}
+
+
+def trajectory_error(trajectory, reference):
+    """ATE rms (m) of the trajectory against the reference after the best rigid fit
+    (tools/motion_bias.py); nan when nothing pairs up."""
+    est, _ = motion_bias.load(trajectory)
+    ref, _ = motion_bias.load(reference)
+    r = motion_bias.absolute_error(est, ref)
+    return r[0] if r else float("nan")
 
 
 def run(cmd):
@@ -76,9 +90,9 @@ def main():
     tmp = tempfile.mkdtemp(prefix="bench-perturb-")
     pin = ["taskset", "-c", args.cpu] if shutil.which("taskset") else []
     print("| dataset | scans | particles | seed | odometry only: trans. err. m | SLAM trans. err. m (mean +/- std) | "
-          "SLAM rot. err. deg | SLAM max trans. err. m | relations used | updates | refused | mean ms/update | "
+          "SLAM rot. err. deg | SLAM max trans. err. m | relations used | ATE rms m | updates | refused | mean ms/update | "
           "p99 ms | reserved MiB | allocations after init |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     summary = {}
     for name in args.datasets.split(","):
         counts = args.killian_particles if name == "killian" else args.particles
@@ -86,8 +100,9 @@ def main():
             noisy = os.path.join(tmp, f"{name}-{seed}.log.gz")
             rel = os.path.join(tmp, f"{name}-{seed}.relations")
             odo = os.path.join(tmp, f"{name}-{seed}-odometry.txt")
+            ref = os.path.join(tmp, f"{name}-{seed}-reference.txt")
             run([perturb, "--in", os.path.join(DATA, LOGS[name]), "--out", noisy, "--relations", rel, "--seed",
-                 str(seed), "--noisy", odo] + (["--alpha", args.alpha] if args.alpha else [])
+                 str(seed), "--noisy", odo, "--reference", ref] + (["--alpha", args.alpha] if args.alpha else [])
                 + (["--retime", RETIME[name]] if name in RETIME else []))
             baseline = score(args.build, odo, rel)
             scans = sum(1 for _ in open(odo))
@@ -100,18 +115,22 @@ def main():
                 est = next(t for t in s["tasks"] if t["name"] == "estimate")
                 r = score(args.build, os.path.join(out, "trajectory.txt"), rel)
                 t = r["translational_m"] if r else None
-                summary.setdefault((name, n), []).append(t["mean"] if t else float("nan"))
+                ate = trajectory_error(os.path.join(out, "trajectory.txt"), ref)
+                summary.setdefault((name, n), []).append((t["mean"] if t else float("nan"), ate))
                 print(f"| {name} | {scans} | {n} | {seed} | "
                       f"{baseline['translational_m']['mean']:.3f} | "
                       + (f"{t['mean']:.3f} +/- {t['std']:.3f} | {r['rotational_deg']['mean']:.2f} | {t['max']:.3f} | "
                          f"{r['used']} | " if r else "n/a | n/a | n/a | 0 | ")
+                      + f"{ate:.2f} | "
                       + f"{s['slam']['updates']} | {s['slam']['refused_updates']} | {est['mean_us'] / 1000:.1f} | "
                       f"{est['p99_us'] / 1000:.1f} | {s['memory']['reserved_bytes'] / 2**20:.1f} | "
                       f"{s['allocations_after_init']} |", flush=True)
-    print("\n| dataset | particles | seeds | mean of the per-seed mean trans. err. m | worst seed |")
-    print("|---|---|---|---|---|")
+    print("\n| dataset | particles | seeds | mean of the per-seed mean trans. err. m | worst seed | mean ATE rms m | worst ATE rms m |")
+    print("|---|---|---|---|---|---|---|")
     for (name, n), v in summary.items():
-        print(f"| {name} | {n} | {len(v)} | {statistics.mean(v):.3f} | {max(v):.3f} |")
+        errors, ates = [e for e, _ in v], [a for _, a in v]
+        print(f"| {name} | {n} | {len(v)} | {statistics.mean(errors):.3f} | {max(errors):.3f} | "
+              f"{statistics.mean(ates):.2f} | {max(ates):.2f} |")
     shutil.rmtree(tmp)
     return 0
 

@@ -9,7 +9,14 @@ reference's; the difference is split into the part along the reference step's di
 travel, the part across it, and the heading. Noise sums to about zero over a long log, a bias
 does not.
 
-  tools/motion_bias.py --trajectory OUT/trajectory.txt --reference REF.txt [--min-step M]
+  tools/motion_bias.py --trajectory OUT/trajectory.txt --reference REF.txt [--min-step M] [--events DEG]
+
+It also prints the absolute trajectory error after the rigid motion that fits the estimate best
+onto the reference (ATE: root mean square and largest position error). The Kuemmerle mean over
+mostly short relations can stay near a metre while the map is globally broken (MIT Killian:
+1.35 m mean, ATE 14 m). --events DEG lists the steps whose heading differs from the
+reference's by more than DEG degrees, with the running sum: a lost heading shows as one such
+step, not as a drift.
 
 Both files hold `timestamp x y theta` lines (onboard's trajectory.txt; perturb_log --reference).
 With perturb_log --alpha 0,0,0,0 the odometry is the reference's own motion, so every
@@ -69,6 +76,41 @@ def step_errors(est, ref, min_step):
     return along, across, heading
 
 
+def heading_events(est, ref, limit_rad):
+    """(t, heading error, running sum of every step's heading error, reference pose, reference
+    turn) for the steps whose heading error exceeds limit_rad (turns in place included)."""
+    stamps = sorted(t for t in est if t in ref)
+    events, running = [], 0.0
+    for t0, t1 in zip(stamps, stamps[1:]):
+        turn_est = relative(est[t0], est[t1])[2]
+        turn_ref = relative(ref[t0], ref[t1])[2]
+        e = math.atan2(math.sin(turn_est - turn_ref), math.cos(turn_est - turn_ref))
+        running += e
+        if abs(e) > limit_rad:
+            events.append((t0, e, running, ref[t0], turn_ref))
+    return events
+
+
+def absolute_error(est, ref):
+    """(rms, max) position error after the rigid motion (rotation and translation) that fits
+    the estimated positions best onto the reference's, in closed form; None without poses."""
+    stamps = sorted(t for t in est if t in ref)
+    if not stamps:
+        return None
+    a = [est[t][:2] for t in stamps]
+    b = [ref[t][:2] for t in stamps]
+    n = len(a)
+    ax, ay = sum(p[0] for p in a) / n, sum(p[1] for p in a) / n
+    bx, by = sum(p[0] for p in b) / n, sum(p[1] for p in b) / n
+    dot = sum((p[0] - ax) * (q[0] - bx) + (p[1] - ay) * (q[1] - by) for p, q in zip(a, b))
+    cross = sum((p[0] - ax) * (q[1] - by) - (p[1] - ay) * (q[0] - bx) for p, q in zip(a, b))
+    th = math.atan2(cross, dot)
+    c, s = math.cos(th), math.sin(th)
+    errors = [math.hypot(bx + c * (p[0] - ax) - s * (p[1] - ay) - q[0], by + s * (p[0] - ax) + c * (p[1] - ay) - q[1])
+              for p, q in zip(a, b)]
+    return math.sqrt(sum(e * e for e in errors) / n), max(errors)
+
+
 def report(along, across, heading):
     return {
         "steps": len(along),
@@ -103,6 +145,26 @@ def self_test():
     assert abs(r["along_sum_m"] + 199 * 0.005) < 1e-6, r
     assert abs(r["across_sum_m"]) < 0.003, r
     assert abs(r["heading_sum_rad"] - 0.099) < 1e-9, r
+    # The reference moved rigidly (turned 0.5 rad, shifted) fits back onto itself. A single
+    # 0.3 rad heading loss at step 100 is the only event above 0.1 rad, and bends the estimate
+    # metres away from the reference.
+    c5, s5 = math.cos(0.5), math.sin(0.5)
+    moved = {t: (3.0 + c5 * x - s5 * y, -2.0 + s5 * x + c5 * y, th + 0.5) for t, (x, y, th) in ref.items()}
+    rms, worst = absolute_error(moved, ref)
+    assert rms < 1e-9 and worst < 1e-9, (rms, worst)
+    lost = dict(est)
+    for t in lost:
+        if t > 100.0:  # every pose after step 100 turned 0.3 rad about that step's pose
+            x0, y0, th0 = est[100.0]
+            x, y, th = est[t]
+            c, s = math.cos(0.3), math.sin(0.3)
+            lost[t] = (x0 + c * (x - x0) - s * (y - y0), y0 + s * (x - x0) + c * (y - y0), th + 0.3)
+    events = heading_events(lost, ref, 0.1)
+    assert [e[0] for e in events] == [100.0], events
+    assert abs(events[0][1] - 0.3) < 1e-9, events
+    assert absolute_error(lost, ref)[0] > 5.0
+    assert heading_events(est, ref, 0.1) == []
+    assert absolute_error({}, ref) is None
     print("motion_bias self-test: ok")
     return 0
 
@@ -112,6 +174,7 @@ def main():
     ap.add_argument("--trajectory")
     ap.add_argument("--reference")
     ap.add_argument("--min-step", type=float, default=0.05, help="m; shorter reference steps are skipped")
+    ap.add_argument("--events", type=float, metavar="DEG", help="list the steps whose heading error exceeds DEG")
     ap.add_argument("--self-test", action="store_true")
     args = ap.parse_args()
     if args.self_test:
@@ -134,6 +197,12 @@ def main():
     print(f"along travel: sum {r['along_sum_m']:.3f} m, median {r['along_median_mm']:.2f} mm per step")
     print(f"across: sum {r['across_sum_m']:.3f} m")
     print(f"heading: sum {r['heading_sum_rad']:.4f} rad, median {r['heading_median_mrad']:.3f} mrad per step")
+    rms, worst = absolute_error(est, ref)
+    print(f"absolute error after the best rigid fit: rms {rms:.3f} m, max {worst:.3f} m")
+    if args.events is not None:
+        for t, e, running, pose, turn in heading_events(est, ref, math.radians(args.events)):
+            print(f"t {t:.3f}: heading error {math.degrees(e):+.2f} deg (sum {math.degrees(running):+.2f}), "
+                  f"reference turned {math.degrees(turn):+.2f} deg at ({pose[0]:.1f}, {pose[1]:.1f})")
     return 0
 
 
