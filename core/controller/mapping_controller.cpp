@@ -68,7 +68,9 @@ bool MappingController::sense(hal::TimeUs now) {
   switch (devices_.laser->read(now, scan_)) {
     case hal::ReadStatus::kOk:
       ++stats_.scans_received;
+      if (scan_pending_) ++stats_.scans_overwritten;
       scan_pending_ = true;
+      scan_odom_ = odom_;
       last_scan_time_ = now;
       break;
     case hal::ReadStatus::kError: ++stats_.laser_errors; break;
@@ -112,6 +114,7 @@ bool MappingController::current_pose(Pose2& out) const {
 }
 
 bool MappingController::estimate(hal::TimeUs) {
+  if (config_.estimator == Estimator::kRbpfSlam && rbpf_.update_pending()) return continue_slam();
   if (!scan_pending_) return false;
   scan_pending_ = false;
   if (!have_pose_) {
@@ -121,8 +124,17 @@ bool MappingController::estimate(hal::TimeUs) {
   return config_.estimator == Estimator::kRbpfSlam ? integrate_slam() : integrate_known_pose();
 }
 
-bool MappingController::measurement_scan() {
-  return !measures_at_viewpoints() || look_.take_scan(scan_.stamp);
+void MappingController::finish_estimates() {
+  if (config_.estimator != Estimator::kRbpfSlam) return;
+  // At most the pending update, then the scan that waited for it.
+  for (int i = 0; i < 2 && (rbpf_.update_pending() || scan_pending_); ++i) {
+    if (!rbpf_.update_pending()) estimate(0);
+    if (rbpf_.update_pending()) finish_slam(rbpf_.continue_update(slam_scan_, 0));
+  }
+}
+
+bool MappingController::measurement_scan(hal::TimeUs stamp) {
+  return !measures_at_viewpoints() || look_.take_scan(stamp);
 }
 
 bool MappingController::integrate_known_pose() {
@@ -132,28 +144,45 @@ bool MappingController::integrate_known_pose() {
   stats_.beams_skipped += occupancy_.last_counts().beams_skipped;
   ++stats_.scans_integrated;
   log_pose(scan_.stamp, pose_);
-  if (config_.planner == Planner::kExplore && measurement_scan()) explorer_.integrate(scan_, pose_, config_.beams);
+  if (config_.planner == Planner::kExplore && measurement_scan(scan_.stamp)) {
+    explorer_.integrate(scan_, pose_, config_.beams);
+  }
   return true;
 }
 
 bool MappingController::integrate_slam() {
-  const UpdateResult r = rbpf_.update(scan_, {odom_.x, odom_.y, odom_.theta}, scan_.stamp);
+  slam_scan_ = scan_;
+  slam_odometry_ = {scan_odom_.x, scan_odom_.y, scan_odom_.theta};
+  const UpdateResult r = rbpf_.begin_update(slam_scan_, slam_odometry_, slam_scan_.stamp);
+  return r == UpdateResult::kPending ? continue_slam() : finish_slam(r);
+}
+
+bool MappingController::continue_slam() {
+  const UpdateResult r = rbpf_.continue_update(slam_scan_, config_.slam_particles_per_cycle);
+  return r == UpdateResult::kPending || finish_slam(r);
+}
+
+bool MappingController::finish_slam(UpdateResult r) {
   switch (r) {
     case UpdateResult::kSkipped:
       // Gated out of the filter; the coverage map still takes the scan at the current estimate,
       // so frontiers move with every scan, not only every metre.
-      if (config_.planner != Planner::kExplore || !measurement_scan()) return false;
-      explorer_.integrate(scan_, rbpf_.current_pose({odom_.x, odom_.y, odom_.theta}), config_.beams);
+      if (config_.planner != Planner::kExplore || !measurement_scan(slam_scan_.stamp)) return false;
+      explorer_.integrate(slam_scan_, rbpf_.current_pose(slam_odometry_), config_.beams);
       return true;
     case UpdateResult::kRefused: ++stats_.slam_updates_refused; return true;
     case UpdateResult::kRejected: ++stats_.scans_rejected; return true;
+    case UpdateResult::kPending: return true;  // (not passed here: continue_slam() carries it on)
     case UpdateResult::kFirstScan:
     case UpdateResult::kUpdated: break;
   }
   ++stats_.scans_integrated;
   pose_ = rbpf_.current_pose({odom_.x, odom_.y, odom_.theta});
-  // The coverage map follows the estimate: the best particle's pose after its update.
-  if (config_.planner == Planner::kExplore && measurement_scan()) explorer_.integrate(scan_, pose_, config_.beams);
+  // The coverage map follows the estimate: the scan at the best particle's pose after its update
+  // (the robot may have moved on since, if the update spanned cycles).
+  if (config_.planner == Planner::kExplore && measurement_scan(slam_scan_.stamp)) {
+    explorer_.integrate(slam_scan_, rbpf_.current_pose(slam_odometry_), config_.beams);
+  }
   return true;
 }
 

@@ -65,6 +65,11 @@ struct ControllerConfig {
   // A kError from the odometry read raises kStopOdometryFault until a read returns kOk (a
   // backend whose kError means "faulted device", such as a CAN node). Off: errors are counted only.
   bool stop_on_odometry_error = false;
+  // kRbpfSlam: the particles whose proposals one estimate run computes (0: the whole update in
+  // one run). An update then spans ceil(particles / this) cycles, so that the control task after
+  // it keeps its deadline (DESIGN.md section 4); the result is bit-identical either way, but the
+  // new estimate reaches the planner that many cycles later.
+  std::size_t slam_particles_per_cycle = 0;
   std::size_t max_logged_poses = config::kMaxLoggedPoses;
   std::size_t patch_pool_size = config::kMaxPatches;
 };
@@ -80,6 +85,7 @@ struct ControllerStats {
   std::uint64_t scans_without_pose = 0;  // scan arrived before any pose: dropped, counted
   std::uint64_t slam_updates_refused = 0; // a SLAM pool could have been exhausted: update refused
   std::uint64_t scans_rejected = 0;       // SLAM input unusable (non-finite odometry, no usable beam)
+  std::uint64_t scans_overwritten = 0;    // a scan replaced by the next before estimate took it (a SLAM update spanning cycles)
   std::uint64_t laser_errors = 0;
   std::uint64_t odometry_errors = 0;
   std::uint64_t estop_cycles = 0;
@@ -103,6 +109,9 @@ class MappingController {
   bool plan(hal::TimeUs now);
   bool control(hal::TimeUs now, hal::TimeUs period);
   bool actuate(hal::TimeUs now);
+  // At the end of a run: the SLAM update still spread over cycles, and a scan waiting behind it,
+  // taken in now, so that the outputs hold every scan whatever slam_particles_per_cycle is.
+  void finish_estimates();
 
   // Task-table entry points (context = this).
   static bool sense_task(void* c, hal::TimeUs now, hal::TimeUs) { return static_cast<MappingController*>(c)->sense(now); }
@@ -134,11 +143,15 @@ class MappingController {
  private:
   bool current_pose(Pose2& out) const;
   bool integrate_known_pose();
+  // The pending scan into the filter: begins its update, which continue_slam() carries on in
+  // later cycles (slam_particles_per_cycle), and finish_slam() completes.
   bool integrate_slam();
-  // Whether the current scan goes into the coverage map: every scan, or with
+  bool continue_slam();
+  bool finish_slam(UpdateResult r);
+  // Whether the scan stamped `stamp` goes into the coverage map: every scan, or with
   // Measurement::kAtViewpoints the look's scans only. The maps that are the run's output take
   // every scan either way (the laser runs; only the exploration's knowledge is rationed).
-  bool measurement_scan();
+  bool measurement_scan(hal::TimeUs stamp);
   bool measures_at_viewpoints() const {
     return config_.planner == Planner::kExplore && config_.explore.measurement == Measurement::kAtViewpoints;
   }
@@ -182,6 +195,10 @@ class MappingController {
   // Latest inputs, written by sense().
   hal::LaserScan scan_{};
   bool scan_pending_ = false;
+  hal::OdometrySample scan_odom_{};  // the odometry when scan_ arrived
+  // The scan of the SLAM update in progress and its odometry: new scans arrive in scan_ meanwhile.
+  hal::LaserScan slam_scan_{};
+  Pose2 slam_odometry_{};
   hal::OdometrySample odom_{};
   hal::OdometrySample odom_origin_{};
   bool have_odom_ = false;

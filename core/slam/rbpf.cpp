@@ -67,7 +67,13 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
 }
 
 UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp) {
-  if (!is_finite(odometry)) {
+  UpdateResult r = begin_update(scan, odometry, stamp);
+  while (r == UpdateResult::kPending) r = continue_update(scan, 0);
+  return r;
+}
+
+UpdateResult Rbpf::begin_update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp) {
+  if (pending_.active || !is_finite(odometry)) {
     ++stats_.rejected_inputs;
     return UpdateResult::kRejected;
   }
@@ -132,19 +138,37 @@ UpdateResult Rbpf::update(const hal::LaserScan& scan, const Pose2& odometry, hal
     turn_low = std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low());
     turn_high = std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high());
   }
-  for (std::size_t i = 0; i < n; ++i) {
+  pending_ = {true, u, search, follow, led, lead, turn_low, turn_high, odometry, stamp, 0};
+  return UpdateResult::kPending;
+}
+
+UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_particles) {
+  if (!pending_.active) {
+    ++stats_.rejected_inputs;
+    return UpdateResult::kRejected;
+  }
+  const std::size_t n = params_.particles;
+  const PendingUpdate& q = pending_;
+  const OdometryDelta& u = q.u;
+  const std::size_t end = max_particles == 0 || max_particles >= n - q.next ? n : q.next + max_particles;
+  for (std::size_t i = q.next; i < end; ++i) {
     Particle& p = current_[i];
     if (twin_[i] < i) {
       proposals_[i] = proposals_[twin_[i]];
-    } else if (follow && i == lead) {
-      // matched above
-    } else if (led) {
-      follow_proposal(p, u, search, turn_low, turn_high, proposals_[lead].fit, proposals_[i]);
+    } else if (q.follow && i == q.lead) {
+      // matched in begin_update()
+    } else if (q.led) {
+      follow_proposal(p, u, q.search, q.turn_low, q.turn_high, proposals_[q.lead].fit, proposals_[i]);
     } else {  // unguided, or the lead's match failed
-      compute_proposal(p, u, 0.0, search, false, proposals_[i]);
+      compute_proposal(p, u, 0.0, q.search, false, proposals_[i]);
     }
     new_poses_[i] = draw(p, proposals_[i], u, gains_[i]);
   }
+  pending_.next = end;
+  if (end < n) return UpdateResult::kPending;
+  pending_.active = false;
+  const Pose2 odometry = q.odometry;
+  const hal::TimeUs stamp = q.stamp;
   if (!enough_capacity(scan, {new_poses_.data(), n}) || trajectories_.capacity() - trajectories_.in_use() < n) {
     ++stats_.refused_updates;
     return UpdateResult::kRefused;

@@ -120,6 +120,7 @@ enum class UpdateResult : std::uint8_t {
   kUpdated,
   kRefused,    // a pool could be exhausted: nothing changed, counted in refused_updates()
   kRejected,   // bad input (non-finite odometry, no usable beams)
+  kPending,    // begin_update(): proposals remain to be computed (continue_update())
 };
 
 struct RbpfStats {
@@ -141,8 +142,23 @@ class Rbpf {
  public:
   Status init(Arena& arena, const RbpfParams& params);
 
-  // One scan with the odometry pose measured at its time.
+  // One scan with the odometry pose measured at its time: begin_update() and continue_update()
+  // until it is done, in one call.
   UpdateResult update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp);
+
+  // The same update split into bounded steps, so that a control loop can spread it over several
+  // cycles (DESIGN.md section 4): begin_update() gates, matches a gated scan, or prepares the
+  // matcher and returns kPending; then each continue_update() computes the proposals of up to
+  // `max_particles` more particles (0: all that remain), and the one that computes the last of
+  // them finishes the update (weights, resampling, the maps) and returns kUpdated or kRefused.
+  // The particles are taken in the same order and draw from the same generator as in one call,
+  // so the result is bit-identical however the update is split. `scan` must be the same,
+  // unchanged, in every call of one update. While an update is pending, the filter's state is
+  // that before the update (current_pose() and the maps), and begin_update() refuses a new scan
+  // (kRejected, counted in rejected_inputs).
+  UpdateResult begin_update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp);
+  UpdateResult continue_update(const hal::LaserScan& scan, std::size_t max_particles);
+  bool update_pending() const { return pending_.active; }
 
   // The best particle's pose at its last update, moved by the matched gated scan since (if any)
   // and the odometry after it.
@@ -244,6 +260,19 @@ class Rbpf {
   Pose2 fix_odometry_{};
   Pose2 fix_motion_{};
   RbpfStats stats_{};
+  // What begin_update() worked out for the particles' proposals, and the next particle to take.
+  struct PendingUpdate {
+    bool active = false;
+    OdometryDelta u{};
+    double search = 0.0;
+    bool follow = false, led = false;
+    std::size_t lead = 0;
+    double turn_low = 0.0, turn_high = 0.0;
+    Pose2 odometry{};
+    hal::TimeUs stamp = 0;
+    std::size_t next = 0;
+  };
+  PendingUpdate pending_{};
 };
 
 }  // namespace core

@@ -88,6 +88,13 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_double(value, o.observation_gain) || !(o.observation_gain >= 0.001) || o.observation_gain > 1e6) {
       return bad("expected a gain in [0.001, 1e6]");
     }
+  } else if (name == "slam-particles-per-cycle") {
+    std::uint64_t n = 0;
+    if (!parse_u64(value, n) || n > core::config::kMaxParticles) {
+      return bad(("expected 0 (the whole update in one cycle) or a particle count up to " +
+                  std::to_string(core::config::kMaxParticles)).c_str());
+    }
+    o.slam_particles_per_cycle = static_cast<int>(n);
   } else if (name == "match-bound") {
     if (!parse_double(value, o.match_bound) || !(o.match_bound >= 0.0) || o.match_bound > 1000.0) {
       return bad("expected standard deviations in [0, 1000] (0: no bound)");
@@ -353,6 +360,11 @@ Run:
                            failed and the odometry proposal is used (default 3; 0: no bound)
   --guided-heading         SLAM: the best particle's heading search guides the others' (10 % less
                            time; loses heading hypotheses on long loops: docs/benchmarks/slam.md)
+  --slam-particles-per-cycle N
+                           SLAM: the proposals of N particles per control cycle, an update
+                           spanning several cycles so the control task keeps its deadline
+                           (default 10 in sim and on the robot, 0 in replay: the whole update
+                           in one cycle, the benchmark's time per update); same result either way
   --map-size M             side in metres of the square map (--hal replay, --hal linux without
                            --world; default 102.4), rounded up to whole 1.6 m patches; at most
                            409.6 for SLAM (each particle reserves 8 bytes per patch of it) and

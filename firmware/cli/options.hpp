@@ -32,6 +32,10 @@ struct Options {
   double observation_gain = 3.0;  // SLAM weights: log-likelihood / (gain * particles) (GMapping ogain)
   double match_bound = 3.0;  // SLAM: matches beyond K sigma of the odometry's error are failed ones
   bool guided_heading = false;  // SLAM: core::RbpfParams::follower_heading_search
+  // SLAM: particles per estimate run (core::ControllerConfig::slam_particles_per_cycle; 0: the
+  // whole update in one run); default kDefaultSlamParticlesPerCycle on the robot and in the
+  // simulator, 0 in replay (firmware/run/slam_setup.hpp).
+  std::optional<int> slam_particles_per_cycle;
   // --hal replay and --hal linux without --world (the simulator's world fixes its map): the
   // side of the square map in metres (default firmware::kDefaultMapSizeM, rounded up to whole
   // patches) and its centre in the map frame (default: the start pose).

@@ -283,6 +283,7 @@ bool write_summary(const std::string& path, const RunFacts& f, core::TaskTable& 
       .value("integrated", s.scans_integrated)
       .value("without_pose", s.scans_without_pose)
       .value("rejected", s.scans_rejected)
+      .value("overwritten", s.scans_overwritten)
       .value("beams_skipped", s.beams_skipped)
       .end_object();
 

@@ -88,6 +88,7 @@ std::string LinuxSession::init(const Options& o, core::Arena& arena) {
   cc.start_pose = start;
   cc.stop_on_odometry_error = true;
   cc.slam = slam_params(o, start, o.usable_range);
+  cc.slam_particles_per_cycle = slam_particles_per_cycle(o, false);
   cc.map_geometry = cc.slam.map_geometry;
   if (o.world_given) {
     if (std::string err = map_geometry_for(scenario_.geometry, cc.map_geometry); !err.empty()) return err;

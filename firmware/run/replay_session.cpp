@@ -21,6 +21,7 @@ std::string ReplaySession::init(const Options& o, core::Arena& arena) {
   cc.pose_source = core::PoseSource::kOdometry;
   cc.estimator = o.mode == Mode::kSlam ? core::Estimator::kRbpfSlam : core::Estimator::kKnownPoses;
   cc.slam = slam_params(o, core::Pose2{}, o.usable_range);
+  cc.slam_particles_per_cycle = slam_particles_per_cycle(o, true);
   cc.map_geometry = cc.slam.map_geometry;
   cc.beams.usable_range = o.usable_range;
   if (std::string err = known_pose_pool(o, cc); !err.empty()) return err;

@@ -133,6 +133,7 @@ RunOutcome run_sim(const Options& o, std::FILE* progress) {
   const double duration_s = sim_duration_s(o);
   SimLoop loop{session, duration_s};
   const LoopResult r = run_loop(loop, hal::from_seconds(duration_s), o.realtime, progress);
+  session.controller().finish_estimates();
 
   RunFacts facts{&o, session.scenario().name, hal::to_seconds(session.now()), r.wall_s, r.allocations, r.end_reason,
                  SimFacts{}, std::nullopt, std::nullopt};
@@ -164,6 +165,7 @@ RunOutcome run_replay(const Options& o, std::FILE* progress) {
   ReplayLoop loop{session};
   const hal::TimeUs end = o.duration_s ? hal::from_seconds(*o.duration_s) : INT64_MAX;
   const LoopResult r = run_loop(loop, end, o.realtime, progress);
+  session.controller().finish_estimates();
 
   RunFacts facts{&o, o.log, hal::to_seconds(session.elapsed()), r.wall_s, r.allocations, r.end_reason,
                  std::nullopt, ReplayFacts{o.log, session.hal().parser_stats(), session.hal().out_of_order(),
@@ -195,6 +197,7 @@ RunOutcome run_linux(const Options& o, std::FILE* progress) {
   LinuxLoop loop{session};
   const hal::TimeUs end = o.duration_s ? hal::from_seconds(*o.duration_s) : INT64_MAX;
   const LoopResult r = run_loop(loop, end, /*realtime=*/true, progress);
+  session.controller().finish_estimates();
   session.shutdown();
 
   RunFacts facts{&o, o.world_given ? session.scenario().name : std::string(), hal::to_seconds(session.elapsed()),

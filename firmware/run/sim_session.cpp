@@ -49,6 +49,7 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
     // SLAM maps in the world's grid, starting at the start pose, so the result can be scored.
     cc.estimator = core::Estimator::kRbpfSlam;
     cc.slam = slam_params(o, scenario_.start, std::fmin(o.usable_range, rc.laser.range_max));
+    cc.slam_particles_per_cycle = slam_particles_per_cycle(o, false);
     cc.slam.map_geometry = map_geometry;
     cc.slam.beams.laser_mount = rc.laser.mount;
   }

@@ -13,6 +13,15 @@ namespace firmware {
 // the arena holds beside the particles' patch-handle tables (a large map at many particles).
 core::RbpfParams slam_params(const Options& options, const core::Pose2& start, double usable_range);
 
+// Particles whose proposals one estimate run computes, on the robot and in the simulator: a
+// 30-particle update (8.4 ms on Intel, up to about 11 ms exploring the office) spans three 10 ms
+// cycles, about 3 ms each, inside the estimate task's budget (docs/benchmarks/slam.md). Replay
+// runs as fast as it can, so there an update takes one run (--slam-particles-per-cycle 0).
+inline constexpr int kDefaultSlamParticlesPerCycle = 10;
+inline std::size_t slam_particles_per_cycle(const Options& options, bool replay) {
+  return static_cast<std::size_t>(options.slam_particles_per_cycle.value_or(replay ? 0 : kDefaultSlamParticlesPerCycle));
+}
+
 // Arena bytes kept for every SLAM carve except the patch pool and the patch-handle tables:
 // trajectory nodes 2.75 MiB, matcher cache 0.2 MiB, task table 0.6 MiB, Rbpf's scratch (one byte
 // per patch of the map: 64 KiB at 409.6 m): 3.7 MiB at the defaults, 3.8 MiB at most.

@@ -415,6 +415,49 @@ TEST_CASE("rbpf: same inputs and seed give bit-identical poses, updates allocate
   }
 }
 
+TEST_CASE("rbpf: an update spread over calls is bit-identical to one call, a new scan waits for it", "[rbpf]") {
+  // The default and the guided search (whose lead matches in begin_update()); 3 particles per
+  // call leaves a remainder of one at 10 particles.
+  for (const double follower_search : {core::RbpfParams{}.follower_heading_search, core::RbpfParams::kGuidedHeadingSearch}) {
+    INFO("follower_heading_search " << follower_search);
+    FilterRig whole(10, 4096, 0.5, true, 3.0, follower_search), split(10, 4096, 0.5, true, 3.0, follower_search);
+    std::uint64_t pending_steps = 0;
+    hal::LaserScan last{};
+    for (int i = 0; i < 12; ++i) {
+      const core::UpdateResult expected = whole.step(i);
+      const core::Pose2 truth{2.0 + 0.6 * i, 7.5 + 0.1 * std::sin(i), 0.02 * i};
+      const core::Pose2 odom{0.95 * 0.6 * i, 0.0, 0.02 * i};
+      const hal::TimeUs t = hal::TimeUs{i} * 1'000'000;
+      const hal::LaserScan scan = split.scan_at(truth, t);
+      last = scan;
+      core::UpdateResult r = split.filter->begin_update(scan, odom, t);
+      while (r == core::UpdateResult::kPending) {
+        ++pending_steps;
+        REQUIRE(split.filter->update_pending());
+        // Meanwhile the estimate is the one before the update, and a new scan is refused.
+        const std::uint64_t rejected = split.filter->stats().rejected_inputs;
+        CHECK(split.filter->begin_update(scan, odom, t) == core::UpdateResult::kRejected);
+        CHECK(split.filter->stats().rejected_inputs == rejected + 1);
+        r = split.filter->continue_update(scan, 3);
+      }
+      REQUIRE(r == expected);
+      CHECK_FALSE(split.filter->update_pending());
+    }
+    CHECK(pending_steps >= 4 * (whole.filter->stats().updates));  // ceil(10 / 3) calls per update
+    CHECK(whole.filter->stats().updates >= 8);
+    for (std::size_t p = 0; p < 10; ++p) {
+      CHECK(whole.filter->pose(p).x == split.filter->pose(p).x);
+      CHECK(whole.filter->pose(p).y == split.filter->pose(p).y);
+      CHECK(whole.filter->pose(p).theta == split.filter->pose(p).theta);
+      CHECK(whole.filter->normalized_weights()[p] == split.filter->normalized_weights()[p]);
+    }
+    // Nothing pending: continuing is refused and counted.
+    const std::uint64_t rejected = split.filter->stats().rejected_inputs;
+    CHECK(split.filter->continue_update(last, 3) == core::UpdateResult::kRejected);
+    CHECK(split.filter->stats().rejected_inputs == rejected + 1);
+  }
+}
+
 TEST_CASE("rbpf: copies of one particle share one match and proposal, only the draws differ", "[rbpf]") {
   // After the first scan every particle holds the same map at the same pose, so the second
   // update matches once for all of them: exactly the evaluations of a one-particle filter.

@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--map-size", "--map-centre"}) {
+                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -56,6 +56,8 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--observation-gain 0", "--observation-gain: expected a gain"},
       {"--observation-gain nan", "--observation-gain: expected a gain"},
       {"--match-bound -1", "--match-bound: expected standard deviations"},
+      {"--slam-particles-per-cycle -1", "--slam-particles-per-cycle: expected 0"},
+      {"--slam-particles-per-cycle 1000", "--slam-particles-per-cycle: expected 0"},
       {"--match-bound nan", "--match-bound: expected standard deviations"},
       {"--hal replay --log x.clf --map-size -5", "--map-size: expected the map's side in metres, > 0"},
       {"--hal replay --log x.clf --map-size 0", "--map-size: expected"},

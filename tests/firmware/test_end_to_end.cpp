@@ -156,6 +156,14 @@ TEST_CASE("replayed SLAM: same log, seed and configuration give a bit-identical 
   CHECK(json_number(s, "allocations_after_init") == 0);
   CHECK(json_number(s, "malformed_lines") == 0);
   CHECK(json_number(s, "refused_updates") == 0);
+  // Each update spread over several 10 ms cycles (the robot's and the simulator's default):
+  // the same trajectory and map, every scan in, none overwritten while an update ran.
+  REQUIRE(run_onboard(common + " --seed 3 --slam-particles-per-cycle 3 --out " + dir + "/d").status == 0);
+  CHECK(a == read_file(dir + "/d/trajectory.txt"));
+  CHECK(read_file(dir + "/a/map.pgm") == read_file(dir + "/d/map.pgm"));
+  const std::string d = read_file(dir + "/d/summary.json");
+  CHECK(json_number(d, "overwritten") == 0);
+  CHECK(json_number(d, "integrated") == json_number(s, "integrated"));
 }
 
 TEST_CASE("replay jumps over a stamp far in the future instead of cycling through it", "[e2e][replay]") {
