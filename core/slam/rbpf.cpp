@@ -138,7 +138,7 @@ UpdateResult Rbpf::begin_update(const hal::LaserScan& scan, const Pose2& odometr
     turn_low = std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low());
     turn_high = std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high());
   }
-  pending_ = {true, u, search, follow, led, lead, turn_low, turn_high, odometry, stamp, 0};
+  pending_ = {true, u, search, follow, led, lead, turn_low, turn_high, odometry, stamp, false, 0};
   return UpdateResult::kPending;
 }
 
@@ -149,6 +149,13 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
   }
   const std::size_t n = params_.particles;
   const PendingUpdate& q = pending_;
+  if (q.integrating) {
+    // The maps: the survivors' groups from q.next on, up to max_particles of them.
+    pending_.next = integrate_scan(scan, q.next, max_particles);
+    if (pending_.next < n) return UpdateResult::kPending;
+    pending_.active = false;
+    return UpdateResult::kUpdated;
+  }
   const OdometryDelta& u = q.u;
   const std::size_t end = max_particles == 0 || max_particles >= n - q.next ? n : q.next + max_particles;
   for (std::size_t i = q.next; i < end; ++i) {
@@ -166,10 +173,10 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
   }
   pending_.next = end;
   if (end < n) return UpdateResult::kPending;
-  pending_.active = false;
   const Pose2 odometry = q.odometry;
   const hal::TimeUs stamp = q.stamp;
   if (!enough_capacity(scan, {new_poses_.data(), n}) || trajectories_.capacity() - trajectories_.in_use() < n) {
+    pending_.active = false;
     ++stats_.refused_updates;
     return UpdateResult::kRefused;
   }
@@ -192,23 +199,32 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
   // pose, so their maps would come out alike). Only the order differs from resampling after
   // the update; the maps, poses and weights are the same.
   if (stats_.last_neff < params_.resample_threshold * static_cast<double>(n)) resample();
-  integrate_scan(scan);
+  // The estimate is the new one from here; the maps follow, in this call when it may take
+  // everything, else in the next ones (nothing else writes the maps or the pool meanwhile, so
+  // the capacity counted above still holds).
+  pending_.integrating = true;
+  pending_.next = 0;
+  if (max_particles != 0) return UpdateResult::kPending;
+  integrate_scan(scan, 0, 0);
+  pending_.active = false;
   return UpdateResult::kUpdated;
 }
 
-void Rbpf::integrate_scan(const hal::LaserScan& scan) {
+std::size_t Rbpf::integrate_scan(const hal::LaserScan& scan, std::size_t from, std::size_t max_maps) {
   // Copies are contiguous (twin_ of a copy is the first of its group). They drop their shared
   // patches before the first writes, so the first may be the only holder and write in place;
   // then they share its result. This needs no more patches than every particle integrating on
   // its own, which is what enough_capacity() counted.
   const std::size_t n = params_.particles;
-  for (std::size_t i = 0; i < n;) {
+  std::size_t i = from;
+  for (std::size_t done = 0; i < n && (max_maps == 0 || done < max_maps); ++done) {
     std::size_t end = i + 1;
     while (end < n && twin_[end] == i) current_[end++].map.clear();
     current_[i].map.integrate(scan, current_[i].pose, params_.beams);
     for (std::size_t j = i + 1; j < end; ++j) current_[j].map.share_from(current_[i].map);
     i = end;
   }
+  return i;
 }
 
 Pose2 Rbpf::motion_since_update(const Pose2& odometry) const {

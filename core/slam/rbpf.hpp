@@ -149,13 +149,14 @@ class Rbpf {
   // The same update split into bounded steps, so that a control loop can spread it over several
   // cycles (DESIGN.md section 4): begin_update() gates, matches a gated scan, or prepares the
   // matcher and returns kPending; then each continue_update() computes the proposals of up to
-  // `max_particles` more particles (0: all that remain), and the one that computes the last of
-  // them finishes the update (weights, resampling, the maps) and returns kUpdated or kRefused.
-  // The particles are taken in the same order and draw from the same generator as in one call,
-  // so the result is bit-identical however the update is split. `scan` must be the same,
-  // unchanged, in every call of one update. While an update is pending, the filter's state is
-  // that before the update (current_pose() and the maps), and begin_update() refuses a new scan
-  // (kRejected, counted in rejected_inputs).
+  // `max_particles` more particles (0: all that remain); the one that computes the last of them
+  // weighs and resamples (or refuses: kRefused), and the scan goes into up to `max_particles`
+  // maps per call after that, the last returning kUpdated. The particles are taken in the same
+  // order and draw from the same generator as in one call, so the result is bit-identical
+  // however the update is split. `scan` must be the same, unchanged, in every call of one
+  // update. While the proposals are pending, current_pose() is the estimate before the update;
+  // once they are weighed, the new one. begin_update() refuses a new scan while an update is
+  // pending (kRejected, counted in rejected_inputs).
   UpdateResult begin_update(const hal::LaserScan& scan, const Pose2& odometry, hal::TimeUs stamp);
   UpdateResult continue_update(const hal::LaserScan& scan, std::size_t max_particles);
   bool update_pending() const { return pending_.active; }
@@ -220,8 +221,10 @@ class Rbpf {
   bool enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> poses);
   void normalize();
   void resample();
-  // The scan into every particle's map at its pose (after resampling).
-  void integrate_scan(const hal::LaserScan& scan);
+  // The scan into the maps of the particles from `from` on (a group of copies from its first),
+  // at their poses (after resampling): up to max_maps integrations (0: all). Returns the first
+  // particle not done (the particle count when all are).
+  std::size_t integrate_scan(const hal::LaserScan& scan, std::size_t from, std::size_t max_maps);
 
   RbpfParams params_{};
   OdometryMotionModel motion_;
@@ -270,7 +273,8 @@ class Rbpf {
     double turn_low = 0.0, turn_high = 0.0;
     Pose2 odometry{};
     hal::TimeUs stamp = 0;
-    std::size_t next = 0;
+    bool integrating = false;  // the proposals are drawn and weighed; the maps take the scan
+    std::size_t next = 0;      // the next particle to propose for, or to integrate
   };
   PendingUpdate pending_{};
 };
