@@ -65,10 +65,11 @@ struct ControllerConfig {
   // A kError from the odometry read raises kStopOdometryFault until a read returns kOk (a
   // backend whose kError means "faulted device", such as a CAN node). Off: errors are counted only.
   bool stop_on_odometry_error = false;
-  // kRbpfSlam: the particles whose proposals one estimate run computes (0: the whole update in
-  // one run). An update then spans ceil(particles / this) cycles, so that the control task after
-  // it keeps its deadline (DESIGN.md section 4); the result is bit-identical either way, but the
-  // new estimate reaches the planner that many cycles later.
+  // kRbpfSlam: the particles whose proposals one estimate run computes, and then the maps one
+  // run updates (0: the whole update in one run). An update then spans about twice
+  // ceil(particles / this) cycles, so that the control task after it keeps its deadline
+  // (DESIGN.md section 4); the result is bit-identical either way, but the new estimate reaches
+  // the planner ceil(particles / this) cycles after its scan.
   std::size_t slam_particles_per_cycle = 0;
   std::size_t max_logged_poses = config::kMaxLoggedPoses;
   std::size_t patch_pool_size = config::kMaxPatches;

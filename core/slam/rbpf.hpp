@@ -120,7 +120,7 @@ enum class UpdateResult : std::uint8_t {
   kUpdated,
   kRefused,    // a pool could be exhausted: nothing changed, counted in refused_updates()
   kRejected,   // bad input (non-finite odometry, no usable beams)
-  kPending,    // begin_update(): proposals remain to be computed (continue_update())
+  kPending,    // an update is under way: continue_update() carries it on
 };
 
 struct RbpfStats {

@@ -361,8 +361,8 @@ Run:
   --guided-heading         SLAM: the best particle's heading search guides the others' (10 % less
                            time; loses heading hypotheses on long loops: docs/benchmarks/slam.md)
   --slam-particles-per-cycle N
-                           SLAM: the proposals of N particles per control cycle, an update
-                           spanning several cycles so the control task keeps its deadline
+                           SLAM: the proposals of N particles, then N maps, per control cycle,
+                           an update spanning several cycles so the control task keeps its deadline
                            (default 10 in sim and on the robot, 0 in replay: the whole update
                            in one cycle, the benchmark's time per update); same result either way
   --map-size M             side in metres of the square map (--hal replay, --hal linux without

@@ -13,10 +13,12 @@ namespace firmware {
 // the arena holds beside the particles' patch-handle tables (a large map at many particles).
 core::RbpfParams slam_params(const Options& options, const core::Pose2& start, double usable_range);
 
-// Particles whose proposals one estimate run computes, on the robot and in the simulator: a
-// 30-particle update (8.4 ms on Intel, up to about 11 ms exploring the office) spans three 10 ms
-// cycles, about 3 ms each, inside the estimate task's budget (docs/benchmarks/slam.md). Replay
-// runs as fast as it can, so there an update takes one run (--slam-particles-per-cycle 0).
+// Particles whose proposals (then maps) one estimate run computes, on the robot and in the
+// simulator: a 30-particle update (8.4 ms on Intel, 11-31 ms at its largest exploring the three
+// worlds) spans six 10 ms cycles, three for the proposals and three for the maps, at most 3.3-5 ms
+// each, inside the estimate task's 8 ms budget (docs/benchmarks/slam.md, "The update in bounded
+// steps"). Replay runs as fast as it can, so there an update takes one run
+// (--slam-particles-per-cycle 0), and the estimate task's time per run is the time per update.
 inline constexpr int kDefaultSlamParticlesPerCycle = 10;
 inline std::size_t slam_particles_per_cycle(const Options& options, bool replay) {
   return static_cast<std::size_t>(options.slam_particles_per_cycle.value_or(replay ? 0 : kDefaultSlamParticlesPerCycle));

@@ -415,7 +415,7 @@ TEST_CASE("rbpf: same inputs and seed give bit-identical poses, updates allocate
   }
 }
 
-TEST_CASE("rbpf: an update spread over calls is bit-identical to one call, a new scan waits for it", "[rbpf]") {
+TEST_CASE("rbpf: an update spread over calls is bit-identical to one call and refuses a new scan meanwhile", "[rbpf]") {
   // The default and the guided search (whose lead matches in begin_update()); 3 particles per
   // call leaves a remainder of one at 10 particles.
   for (const double follower_search : {core::RbpfParams{}.follower_heading_search, core::RbpfParams::kGuidedHeadingSearch}) {
@@ -443,7 +443,8 @@ TEST_CASE("rbpf: an update spread over calls is bit-identical to one call, a new
       REQUIRE(r == expected);
       CHECK_FALSE(split.filter->update_pending());
     }
-    CHECK(pending_steps >= 4 * (whole.filter->stats().updates));  // ceil(10 / 3) calls per update
+    // ceil(10 / 3) calls for the proposals, at least one for the maps (copies share one integration)
+    CHECK(pending_steps >= 5 * (whole.filter->stats().updates));
     CHECK(whole.filter->stats().updates >= 8);
     for (std::size_t p = 0; p < 10; ++p) {
       CHECK(whole.filter->pose(p).x == split.filter->pose(p).x);
