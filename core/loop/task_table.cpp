@@ -32,6 +32,7 @@ Status TaskTable::add(const TaskSpec& spec) {
 std::size_t TaskTable::run_cycle(hal::TimeUs now, hal::MonotonicClock& meter) {
   ++cycles_;
   std::size_t ran = 0;
+  hal::TimeUs cycle_us = 0;  // the tasks' execution times summed
   for (std::size_t i = 0; i < count_; ++i) {
     if (now < next_due_[i]) continue;
     const TaskSpec& t = specs_[i];
@@ -41,6 +42,7 @@ std::size_t TaskTable::run_cycle(hal::TimeUs now, hal::MonotonicClock& meter) {
     const hal::TimeUs start = meter.now();
     const bool busy = t.run(t.context, now, t.period);
     const hal::TimeUs took = meter.now() - start;
+    cycle_us += took;
     TaskStats& s = stats_[i];
     ++s.runs;
     s.max_us = std::max(s.max_us, took);
@@ -57,6 +59,8 @@ std::size_t TaskTable::run_cycle(hal::TimeUs now, hal::MonotonicClock& meter) {
     }
     ++ran;
   }
+  max_cycle_us_ = std::max(max_cycle_us_, cycle_us);
+  if (cycle_us > base_period_) ++late_cycles_;
   return ran;
 }
 

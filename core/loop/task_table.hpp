@@ -62,6 +62,10 @@ class TaskTable {
   const TaskStats& stats(std::size_t i) const { return stats_[i]; }
   hal::TimeUs base_period() const { return base_period_; }
   std::uint64_t cycles() const { return cycles_; }
+  // Cycles whose tasks took longer together than the base period (the next cycle then starts
+  // late: in a paced loop, the control task's deadline slips), and the longest cycle's sum.
+  std::uint64_t late_cycles() const { return late_cycles_; }
+  hal::TimeUs max_cycle_us() const { return max_cycle_us_; }
 
   // Median / p99 of the recent window. Sorts the window in place: call after the loop.
   TaskSummary summarize(std::size_t i);
@@ -75,6 +79,8 @@ class TaskTable {
   std::size_t window_ = 0;
   Arena* arena_ = nullptr;
   std::uint64_t cycles_ = 0;
+  std::uint64_t late_cycles_ = 0;
+  hal::TimeUs max_cycle_us_ = 0;
 };
 
 }  // namespace core

@@ -275,6 +275,8 @@ bool write_summary(const std::string& path, const RunFacts& f, core::TaskTable& 
       .value("wall_seconds", f.wall_s)
       .value("realtime_factor", f.wall_s > 0 ? f.simulated_s / f.wall_s : 0.0)
       .value("cycles", tasks.cycles())
+      .value("late_cycles", tasks.late_cycles())
+      .value("max_cycle_us", tasks.max_cycle_us())
       .value("allocations_after_init", f.allocations_after_init)
       .value("allocation_counting", alloc_counter::counts_malloc() ? "operator_new_and_malloc" : "operator_new");
 

@@ -48,6 +48,24 @@ TEST_CASE("task table runs due tasks in table order at their rates and counts ov
   CHECK(s.max_us == 100);
 }
 
+TEST_CASE("task table counts the cycles whose tasks together outlast the base period", "[loop]") {
+  std::vector<std::byte> buffer(1 << 16);
+  core::Arena arena(buffer);
+  core::TaskTable table;
+  REQUIRE(table.init(arena, 10'000, 64) == core::Status::kOk);
+  Recorder rec;
+  REQUIRE(table.add({"fast", 10'000, 8'000, &task_a, &rec}) == core::Status::kOk);
+  REQUIRE(table.add({"slow", 30'000, 8'000, &task_b, &rec}) == core::Status::kOk);
+  FakeMeter meter;
+  meter.step = 6'000;  // every run takes 6 ms: within each task's budget, but two exceed a cycle
+  for (hal::TimeUs now = 0; now < 90'000; now += 10'000) table.run_cycle(now, meter);
+  CHECK(table.stats(0).overruns == 0);
+  CHECK(table.stats(1).overruns == 0);
+  CHECK(table.cycles() == 9);
+  CHECK(table.late_cycles() == 3);  // the cycles in which "slow" runs too
+  CHECK(table.max_cycle_us() == 12'000);
+}
+
 TEST_CASE("task table rejects periods off the base tick, and overflow of the table", "[loop]") {
   std::vector<std::byte> buffer(1 << 20);
   core::Arena arena(buffer);
