@@ -22,16 +22,24 @@ bool task_b(void* c, hal::TimeUs, hal::TimeUs) {
   static_cast<Recorder*>(c)->order.push_back(2);
   return false;  // idle: counted, not timed
 }
+// A 10 ms table with a busy task every cycle ("fast") and an idle one every third ("slow").
+struct TwoTasks {
+  std::vector<std::byte> buffer = std::vector<std::byte>(1 << 16);
+  core::Arena arena{buffer};
+  core::TaskTable table;
+  Recorder rec;
+  TwoTasks(hal::TimeUs fast_budget, hal::TimeUs slow_budget) {
+    REQUIRE(table.init(arena, 10'000, 64) == core::Status::kOk);
+    REQUIRE(table.add({"fast", 10'000, fast_budget, &task_a, &rec}) == core::Status::kOk);
+    REQUIRE(table.add({"slow", 30'000, slow_budget, &task_b, &rec}) == core::Status::kOk);
+  }
+};
 }  // namespace
 
 TEST_CASE("task table runs due tasks in table order at their rates and counts overruns", "[loop]") {
-  std::vector<std::byte> buffer(1 << 16);
-  core::Arena arena(buffer);
-  core::TaskTable table;
-  REQUIRE(table.init(arena, 10'000, 64) == core::Status::kOk);
-  Recorder rec;
-  REQUIRE(table.add({"fast", 10'000, 1'000, &task_a, &rec}) == core::Status::kOk);
-  REQUIRE(table.add({"slow", 30'000, 50, &task_b, &rec}) == core::Status::kOk);
+  TwoTasks t(1'000, 50);
+  core::TaskTable& table = t.table;
+  const Recorder& rec = t.rec;
   FakeMeter meter;
   for (hal::TimeUs now = 0; now < 90'000; now += 10'000) table.run_cycle(now, meter);
   CHECK(table.stats(0).runs == 9);
@@ -49,13 +57,8 @@ TEST_CASE("task table runs due tasks in table order at their rates and counts ov
 }
 
 TEST_CASE("task table counts the cycles whose tasks together outlast the base period", "[loop]") {
-  std::vector<std::byte> buffer(1 << 16);
-  core::Arena arena(buffer);
-  core::TaskTable table;
-  REQUIRE(table.init(arena, 10'000, 64) == core::Status::kOk);
-  Recorder rec;
-  REQUIRE(table.add({"fast", 10'000, 8'000, &task_a, &rec}) == core::Status::kOk);
-  REQUIRE(table.add({"slow", 30'000, 8'000, &task_b, &rec}) == core::Status::kOk);
+  TwoTasks t(8'000, 8'000);
+  core::TaskTable& table = t.table;
   FakeMeter meter;
   meter.step = 6'000;  // every run takes 6 ms: within each task's budget, but two exceed a cycle
   for (hal::TimeUs now = 0; now < 90'000; now += 10'000) table.run_cycle(now, meter);
