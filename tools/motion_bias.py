@@ -51,6 +51,11 @@ def load(path):
     return poses, bad
 
 
+def common_stamps(est, ref):
+    """The timestamps both trajectories hold, in order."""
+    return sorted(t for t in est if t in ref)
+
+
 def relative(a, b):
     """b in the frame of a."""
     dx, dy = b[0] - a[0], b[1] - a[1]
@@ -60,7 +65,7 @@ def relative(a, b):
 
 def step_errors(est, ref, min_step):
     """(along, across, heading) differences per step both trajectories hold."""
-    stamps = sorted(t for t in est if t in ref)
+    stamps = common_stamps(est, ref)
     along, across, heading = [], [], []
     for t0, t1 in zip(stamps, stamps[1:]):
         e = relative(est[t0], est[t1])
@@ -79,7 +84,7 @@ def step_errors(est, ref, min_step):
 def heading_events(est, ref, limit_rad):
     """(t, heading error, running sum of every step's heading error, reference pose, reference
     turn) for the steps whose heading error exceeds limit_rad (turns in place included)."""
-    stamps = sorted(t for t in est if t in ref)
+    stamps = common_stamps(est, ref)
     events, running = [], 0.0
     for t0, t1 in zip(stamps, stamps[1:]):
         turn_est = relative(est[t0], est[t1])[2]
@@ -94,7 +99,7 @@ def heading_events(est, ref, limit_rad):
 def absolute_error(est, ref):
     """(rms, max) position error after the rigid motion (rotation and translation) that fits
     the estimated positions best onto the reference's, in closed form; None without poses."""
-    stamps = sorted(t for t in est if t in ref)
+    stamps = common_stamps(est, ref)
     if not stamps:
         return None
     a = [est[t][:2] for t in stamps]

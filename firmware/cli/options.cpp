@@ -49,7 +49,7 @@ bool parse_list(const std::string& s, char sep, std::vector<double>& out) {
 
 // Applies one `name value` pair; returns an error message or "".
 std::string apply(Options& o, const std::string& name, const std::string& value) {
-  auto bad = [&](const char* what) { return "--" + name + ": " + what + " (got '" + value + "')"; };
+  auto bad = [&](const std::string& what) { return "--" + name + ": " + what + " (got '" + value + "')"; };
   if (name == "hal") {
     if (value == "sim") o.hal = HalKind::kSim;
     else if (value == "replay") o.hal = HalKind::kReplay;
@@ -91,8 +91,8 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
   } else if (name == "slam-particles-per-cycle") {
     std::uint64_t n = 0;
     if (!parse_u64(value, n) || n > core::config::kMaxParticles) {
-      return bad(("expected 0 (the whole update in one cycle) or a particle count up to " +
-                  std::to_string(core::config::kMaxParticles)).c_str());
+      return bad("expected 0 (the whole update in one cycle) or a particle count up to " +
+                 std::to_string(core::config::kMaxParticles));
     }
     o.slam_particles_per_cycle = static_cast<int>(n);
   } else if (name == "match-bound") {

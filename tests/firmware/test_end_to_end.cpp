@@ -163,6 +163,7 @@ TEST_CASE("replayed SLAM: same log, seed and configuration give a bit-identical 
   CHECK(read_file(dir + "/a/map.pgm") == read_file(dir + "/d/map.pgm"));
   const std::string d = read_file(dir + "/d/summary.json");
   CHECK(json_number(d, "overwritten") == 0);
+  CHECK(json_number(d, "allocations_after_init") == 0);
   CHECK(json_number(d, "integrated") == json_number(s, "integrated"));
 }
 
