@@ -39,9 +39,16 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
       !(m.normal_flatness >= 0.0 && m.normal_flatness <= 1.0)) {
     return Status::kInvalidArgument;
   }
+  for (const MotionModelParams* model : {&p.motion, &p.fallback_motion}) {
+    for (const double v : {model->srr, model->srt, model->str, model->stt, model->min_trans_sigma, model->min_rot_sigma}) {
+      if (!(v >= 0.0 && v <= 100.0)) return Status::kInvalidArgument;
+    }
+    if (!(model->min_trans_sigma > 0.0) || !(model->min_rot_sigma > 0.0)) return Status::kInvalidArgument;
+  }
   params_ = p;
   full_rule_ = FullCellRule(p.fullness);
   motion_ = OdometryMotionModel(p.motion);
+  fallback_ = OdometryMotionModel(p.fallback_motion);
   matcher_.set_params(p.matcher);
   rng_.reseed(p.seed);
   Status s = pool_.init(arena, p.patch_pool_size, SlamCell{}, "slam_patches");
@@ -377,7 +384,7 @@ Pose2 Rbpf::draw(Particle& p, const Proposal& q, const OdometryDelta& u, double&
   if (q.failed) {
     // No information in the scan: the odometry proposal, weighted by the observation (6.5.4).
     ++stats_.match_failures;
-    const Pose2 sampled = motion_.sample(p.pose, u, rng_);
+    const Pose2 sampled = fallback_.sample(p.pose, u, rng_);
     gain = matcher_.evaluate(p.map, sampled, 1, MatchTerms::kLikelihood).log_likelihood;
     ++stats_.evaluations;
     return sampled;

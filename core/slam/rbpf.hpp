@@ -28,7 +28,18 @@ namespace core {
 
 struct RbpfParams {
   std::size_t particles = 30;
+  // The odometry error model of the proposal's prior, the heading search's range and the match
+  // bound (plausible_sigmas): GMapping's defaults, which are about twice the error of Intel's raw
+  // odometry and keep the search wide enough for its worst steps.
   MotionModelParams motion{};
+  // The odometry's own error, which a particle whose match failed samples (thesis 6.3.1 and
+  // 6.5.4: the odometry proposal). The drawn pose goes into the particle's map unchecked, so a
+  // draw from the search's wider model spoils maps: on MIT Killian a failed match at a 42-degree
+  // turn drew 27 degrees off and that lineage survived (docs/benchmarks/slam.md). Default: Intel's
+  // raw odometry against its corrected log (per-step variances alpha 0.0125 rad^2/rad^2, 0.002
+  // rad^2/m^2, 0.005 m^2/m^2, 0.002 m^2/rad^2, the perturbation benchmark's noise), as linear
+  // sigmas: srr = sqrt(0.005), srt = sqrt(0.002), str = sqrt(0.002), stt = sqrt(0.0125).
+  MotionModelParams fallback_motion{0.071, 0.045, 0.045, 0.112};
   ScanMatcherParams matcher{};
   double fullness = kDefaultFullness;  // occupancy above which a map cell can match a beam (GMapping)
   BeamModelParams beams{};            // map update
@@ -228,6 +239,7 @@ class Rbpf {
 
   RbpfParams params_{};
   OdometryMotionModel motion_;
+  OdometryMotionModel fallback_;  // fallback_motion
   ScanMatcher matcher_;
   Rng rng_;
   SlamPatchPool pool_;

@@ -1,5 +1,6 @@
 #include "firmware/cli/options.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -108,6 +109,13 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
              " patches of " + metres(kPatchSizeM) + " m)";
     }
     o.map_size_m = m;
+  } else if (name == "fallback-noise") {
+    std::vector<double> v;
+    if (!parse_list(value, ',', v) || v.size() != 4 ||
+        !std::all_of(v.begin(), v.end(), [](double x) { return x >= 0.0 && x <= 100.0; })) {
+      return bad("expected srr,srt,str,stt: four standard deviations per unit of motion in [0, 100]");
+    }
+    o.fallback_noise = std::array<double, 4>{v[0], v[1], v[2], v[3]};
   } else if (name == "map-centre") {
     std::vector<double> v;
     if (!parse_list(value, ',', v) || v.size() != 2 || std::abs(v[0]) > 1e6 || std::abs(v[1]) > 1e6) {
@@ -358,6 +366,10 @@ Run:
   --match-bound K          SLAM: a scan match farther than K standard deviations of the odometry
                            error model (plus one cell) from the odometry's prediction counts as
                            failed and the odometry proposal is used (default 3; 0: no bound)
+  --fallback-noise SRR,SRT,STR,STT
+                           SLAM: the odometry's error that a particle whose scan match failed
+                           samples (m/m, m/rad, rad/m, rad/rad; default 0.071,0.045,0.045,0.112,
+                           Intel's raw odometry; the search keeps GMapping's 0.1,0.2,0.1,0.2)
   --guided-heading         SLAM: the best particle's heading search guides the others' (10 % less
                            time; loses heading hypotheses on long loops: docs/benchmarks/slam.md)
   --slam-particles-per-cycle N

@@ -1,6 +1,7 @@
 #pragma once
 // The command-line contract of `onboard` (docs/cli.md; DESIGN.md section 6). Every flag may also
 // be given in a --config file as `name = value` lines (flags on the command line win).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -32,6 +33,9 @@ struct Options {
   double observation_gain = 3.0;  // SLAM weights: log-likelihood / (gain * particles) (GMapping ogain)
   double match_bound = 3.0;  // SLAM: matches beyond K sigma of the odometry's error are failed ones
   bool guided_heading = false;  // SLAM: core::RbpfParams::follower_heading_search
+  // SLAM: the odometry error a particle whose match failed samples (core::RbpfParams::
+  // fallback_motion: srr, srt, str, stt); default: the core's (Intel's raw odometry).
+  std::optional<std::array<double, 4>> fallback_noise;
   // SLAM: particles per estimate run (core::ControllerConfig::slam_particles_per_cycle; 0: the
   // whole update in one run); default kDefaultSlamParticlesPerCycle on the robot and in the
   // simulator, 0 in replay (firmware/run/slam_setup.hpp).

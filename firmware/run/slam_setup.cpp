@@ -17,6 +17,13 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   p.observation_gain = o.observation_gain;
   p.plausible_sigmas = o.match_bound;
   if (o.guided_heading) p.follower_heading_search = core::RbpfParams::kGuidedHeadingSearch;
+  if (o.fallback_noise) {
+    const std::array<double, 4>& f = *o.fallback_noise;
+    p.fallback_motion.srr = f[0];
+    p.fallback_motion.srt = f[1];
+    p.fallback_motion.str = f[2];
+    p.fallback_motion.stt = f[3];
+  }
   const int patches = o.map_size_m ? map_patches_for(*o.map_size_m).value_or(0) : core::config::kDefaultMapPatchesPerAxis;
   const auto [cx, cy] = o.map_centre.value_or(std::make_pair(start.x, start.y));
   p.map_geometry = square_map(cx, cy, patches);

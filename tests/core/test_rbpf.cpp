@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <set>
@@ -33,19 +34,25 @@ struct FilterRig {
   explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5,
                      bool match_gated = true, double observation_gain = 3.0,
                      double follower_heading_search = core::RbpfParams{}.follower_heading_search,
-                     double follower_retry_fit = core::RbpfParams{}.follower_retry_fit) {
+                     double follower_retry_fit = core::RbpfParams{}.follower_retry_fit)
+      : FilterRig(particles, [&](core::RbpfParams& p) {
+          p.follower_heading_search = follower_heading_search;
+          p.follower_retry_fit = follower_retry_fit;
+          p.match_gated_scans = match_gated;
+          p.observation_gain = observation_gain;
+          p.resample_threshold = resample_threshold;
+          p.patch_pool_size = pool;
+        }) {}
+  // The rig's parameters, changed by `tweak` before init.
+  FilterRig(std::size_t particles, const std::function<void(core::RbpfParams&)>& tweak) {
     core::RbpfParams p;
-    p.follower_heading_search = follower_heading_search;
-    p.follower_retry_fit = follower_retry_fit;
-    p.match_gated_scans = match_gated;
-    p.observation_gain = observation_gain;
     p.particles = particles;
-    p.resample_threshold = resample_threshold;
     p.start = {2.0, 7.5, 0.0};
     p.map_geometry = {0.0, 0.0, 0.05, 512, 256};
-    p.patch_pool_size = pool;
+    p.patch_pool_size = 4096;
     p.trajectory_nodes = 4096;
     p.linear_update = 0.5;
+    tweak(p);
     REQUIRE(filter->init(arena, p) == core::Status::kOk);
     sim::LaserSpec spec = sim::LaserSpec::sick_lms();
     spec.dropout_probability = 0.0;
@@ -107,7 +114,7 @@ TEST_CASE("rbpf: the observation gain divides the log weights", "[rbpf]") {
   CHECK(other.init(sharp.arena, bad) == core::Status::kInvalidArgument);
 }
 
-TEST_CASE("rbpf: absurd alignment and guidance parameters are refused", "[rbpf]") {
+TEST_CASE("rbpf: absurd alignment, guidance and motion-model parameters are refused", "[rbpf]") {
   std::vector<std::byte> buffer(std::size_t{1} << 20);
   core::Arena arena{buffer};
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -134,6 +141,42 @@ TEST_CASE("rbpf: absurd alignment and guidance parameters are refused", "[rbpf]"
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_heading_search = 100.0; }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_retry_fit = -1.0; }));
   CHECK(refused_filter([&](core::RbpfParams& p) { p.follower_retry_fit = nan; }));
+  CHECK(refused_filter([&](core::RbpfParams& p) { p.motion.srr = nan; }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.motion.stt = 1e9; }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.fallback_motion.str = -0.1; }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.fallback_motion.min_rot_sigma = 0.0; }));
+}
+
+TEST_CASE("rbpf: a particle whose match failed samples the fallback odometry model, not the search's", "[rbpf]") {
+  // Every match fails the bound (plausible within 1e-9 sigmas and no floor): each particle draws
+  // from the odometry proposal, so the spread of the drawn headings is the fallback model's
+  // (0.57 m of odometry travel: str 0.1 gives 0.06 rad per rotation, the floors alone 0.002).
+  const auto heading_spread = [](const core::MotionModelParams& fallback) {
+    FilterRig rig(24, [&](core::RbpfParams& p) {
+      p.plausible_sigmas = 1e-9;
+      p.plausible_floor = 0.0;
+      p.fallback_motion = fallback;
+      p.resample_threshold = 0.0;  // keep every draw
+    });
+    REQUIRE(rig.step(0) == core::UpdateResult::kFirstScan);
+    REQUIRE(rig.step(1) == core::UpdateResult::kUpdated);
+    CHECK(rig.filter->stats().match_failures == 24);
+    double sum = 0.0, sq = 0.0;
+    for (std::size_t i = 0; i < 24; ++i) {
+      const double t = rig.filter->pose(i).theta;
+      sum += t;
+      sq += t * t;
+    }
+    const double mean = sum / 24.0;
+    return std::sqrt(std::max(0.0, sq / 24.0 - mean * mean));
+  };
+  const core::MotionModelParams wide{0.1, 0.2, 0.1, 0.2};
+  const core::MotionModelParams floors{0.0, 0.0, 0.0, 0.0};
+  const double spread_wide = heading_spread(wide);
+  const double spread_floors = heading_spread(floors);
+  INFO("heading spread: wide " << spread_wide << " rad, floors only " << spread_floors << " rad");
+  CHECK(spread_wide > 0.03);
+  CHECK(spread_floors < 0.006);
 }
 
 TEST_CASE("rbpf: scan matching corrects biased odometry on synthetic scans", "[rbpf]") {

@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
+                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--fallback-noise", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -59,6 +59,10 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--slam-particles-per-cycle -1", "--slam-particles-per-cycle: expected 0"},
       {"--slam-particles-per-cycle 1000", "--slam-particles-per-cycle: expected 0"},
       {"--match-bound nan", "--match-bound: expected standard deviations"},
+      {"--fallback-noise 0.1,0.2,0.1", "--fallback-noise: expected srr,srt,str,stt"},
+      {"--fallback-noise 0.1,0.2,-0.1,0.2", "--fallback-noise: expected srr,srt,str,stt"},
+      {"--fallback-noise 0.1,nan,0.1,0.2", "--fallback-noise: expected srr,srt,str,stt"},
+      {"--fallback-noise 0.1,0.2,0.1,1e9", "--fallback-noise: expected srr,srt,str,stt"},
       {"--hal replay --log x.clf --map-size -5", "--map-size: expected the map's side in metres, > 0"},
       {"--hal replay --log x.clf --map-size 0", "--map-size: expected"},
       {"--hal replay --log x.clf --map-size nan", "--map-size: expected"},
