@@ -135,6 +135,11 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
       return bad("expected sick or hokuyo (simulator), or scip:PATH[@BAUD] / sick:PATH[@BAUD] (--hal linux)");
     }
     o.laser = value;
+  } else if (name == "laser-rate") {
+    double hz = 0.0;
+    // At most the control loop's rate: the sense task takes one scan per 10 ms cycle.
+    if (!parse_double(value, hz) || !(hz >= 1.0 && hz <= 100.0)) return bad("expected scans per second in [1, 100]");
+    o.laser_rate_hz = hz;
   } else if (name == "can") {
     if (value.rfind("socketcan:", 0) != 0 && value.rfind("unix:", 0) != 0) {
       return bad("expected socketcan:IFNAME or unix:PATH");
@@ -296,6 +301,9 @@ std::string parse_options(int argc, const char* const* argv, Options& out) {
   } else if (!o.help && is_laser_device(o.laser)) {
     return "--laser " + o.laser + ": device strings need --hal linux (the simulator takes sick or hokuyo)";
   }
+  if (!o.help && o.laser_rate_hz && o.hal != HalKind::kSim) {
+    return "--laser-rate sets the simulated laser's rate (--hal sim); a real laser or a log keeps its own";
+  }
   // The simulator maps in its world's grid, and so does --hal linux with --world.
   const bool world_map = o.hal == HalKind::kSim || (o.hal == HalKind::kLinux && o.world_given);
   if (!o.help && world_map && (o.map_size_m || o.map_centre)) {
@@ -402,6 +410,8 @@ Exploration (--mode explore; docs/exploration.md):
                            every scan either way
 Simulation:
   --laser sick|hokuyo      sick: 180 deg, 181 beams, 30 m; hokuyo: 240 deg, 683 beams, 5.6 m
+  --laser-rate HZ          simulated scans per second, 1-100 (default 10); e.g. 75 for a SICK
+                           LMS2xx at 500 kbaud, 40 for a Hokuyo UTM-30LX
   --pose-source truth|odometry
                            map mode: integrate scans at the true pose (default) or at odometry
   --odometry-noise none|typical

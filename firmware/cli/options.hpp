@@ -48,6 +48,7 @@ struct Options {
   std::optional<double> duration_s;  // default: 300 s simulated; the whole log in replay
   std::optional<core::Pose2> start;
   std::string laser = "sick";         // sim: sick | hokuyo; linux: scip:PATH[@BAUD] | sick:PATH[@BAUD]
+  std::optional<double> laser_rate_hz;  // sim: scans per second (default: the laser's, 10)
   std::string pose_source = "truth";  // truth | odometry (map mode)
   std::string odometry_noise = "typical";  // none | typical
   std::vector<EStopPress> estop_presses;

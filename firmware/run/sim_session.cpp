@@ -20,6 +20,7 @@ std::string SimSession::init(const Options& o, core::Arena& arena) {
   rc.seed = o.seed;
   rc.physics_step = kBasePeriodUs;
   rc.laser = o.laser == "hokuyo" ? sim::LaserSpec::hokuyo_urg() : sim::LaserSpec::sick_lms();
+  if (o.laser_rate_hz) rc.laser.rate_hz = *o.laser_rate_hz;
   rc.odometry_error = o.odometry_noise == "none" ? sim::OdometryErrorModel::none() : sim::OdometryErrorModel::typical();
   seen_.assign(scenario_.walls.size(), 0);
   if (!robot_.init(scenario_.view(), rc, scenario_.start, seen_)) {

@@ -30,7 +30,10 @@ bool SimLaser::init(const WorldView& world, const LaserSpec& spec, std::uint64_t
 
 void SimLaser::tick(hal::TimeUs now, const core::Pose2& true_pose) {
   if (stalled_ || now < next_) return;
-  next_ = now + period_;
+  // On the laser's own schedule, not from the tick that took the scan: a period that is not a
+  // whole number of physics steps (40 Hz on 10 ms steps) keeps its mean rate, the scans landing
+  // on the steps around it. After a stall the schedule restarts from now.
+  next_ = next_ + period_ > now ? next_ + period_ : now + period_;
   scan_.stamp = now;
   cast(true_pose);
   ++casts_;

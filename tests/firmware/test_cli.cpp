@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--fallback-noise", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
+                           "--scan-times", "--usable-range", "--observation-gain", "--match-bound", "--guided-heading", "--fallback-noise", "--laser-rate", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -59,6 +59,10 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--slam-particles-per-cycle -1", "--slam-particles-per-cycle: expected 0"},
       {"--slam-particles-per-cycle 1000", "--slam-particles-per-cycle: expected 0"},
       {"--match-bound nan", "--match-bound: expected standard deviations"},
+      {"--laser-rate 0", "--laser-rate: expected scans per second in [1, 100]"},
+      {"--laser-rate 150", "--laser-rate: expected scans per second in [1, 100]"},
+      {"--laser-rate nan", "--laser-rate: expected scans per second in [1, 100]"},
+      {"--hal replay --log x.clf --laser-rate 40", "--laser-rate sets the simulated laser's rate"},
       {"--fallback-noise 0.1,0.2,0.1", "--fallback-noise: expected srr,srt,str,stt"},
       {"--fallback-noise 0.1,0.2,-0.1,0.2", "--fallback-noise: expected srr,srt,str,stt"},
       {"--fallback-noise 0.1,nan,0.1,0.2", "--fallback-noise: expected srr,srt,str,stt"},

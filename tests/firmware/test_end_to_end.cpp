@@ -57,6 +57,26 @@ TEST_CASE("the simulator writes truth.txt: the true pose at every scan's stamp",
   CHECK(lines > 200);
 }
 
+TEST_CASE("a 75 Hz simulated laser: every scan arrives, the SLAM update in steps counts the few it overwrites", "[e2e][slam]") {
+  // 75 scans a second against updates that take six 10 ms cycles (30 particles, 10 per
+  // cycle): a scan that arrives while another waits for the update replaces it, counted.
+  const std::string dir = test_support::temp_dir("laser-rate");
+  REQUIRE(run_onboard("--hal sim --world office --mode slam --duration 10 --laser-rate 75 --no-progress --out " + dir)
+              .status == 0);
+  const std::string summary = read_file(dir + "/summary.json");
+  const std::string truth = read_file(dir + "/truth.txt");
+  const std::string trajectory = read_file(dir + "/trajectory.txt");
+  const double received = json_number(summary, "received");
+  const double overwritten = json_number(summary, "overwritten");
+  CHECK(std::count(truth.begin(), truth.end(), '\n') == 751);  // 75 Hz over 10 s, the first at 0
+  CHECK(received == 751);
+  CHECK(overwritten > 0);
+  CHECK(overwritten < 0.1 * received);
+  // Every scan not overwritten has its line: none is lost uncounted.
+  CHECK(static_cast<double>(std::count(trajectory.begin(), trajectory.end(), '\n')) == received - overwritten);
+  CHECK(json_number(summary, "allocations_after_init") == 0);
+}
+
 TEST_CASE("known-pose maps match the world: walls recovered, free space clean", "[e2e][map]") {
   for (const char* world : {"office", "corridor", "hall"}) {
     INFO(world);
