@@ -167,9 +167,7 @@ bool MappingController::finish_slam(UpdateResult r) {
     case UpdateResult::kSkipped:
       // Gated out of the filter; the coverage map still takes the scan at the current estimate,
       // so frontiers move with every scan, not only every metre.
-      if (config_.planner != Planner::kExplore || !measurement_scan(slam_scan_.stamp)) return false;
-      explorer_.integrate(slam_scan_, rbpf_.current_pose(slam_odometry_), config_.beams);
-      return true;
+      return measure_slam_scan();
     case UpdateResult::kRefused: ++stats_.slam_updates_refused; return true;
     case UpdateResult::kRejected: ++stats_.scans_rejected; return true;
     case UpdateResult::kPending: return true;  // (not passed here: continue_slam() carries it on)
@@ -178,11 +176,16 @@ bool MappingController::finish_slam(UpdateResult r) {
   }
   ++stats_.scans_integrated;
   pose_ = rbpf_.current_pose({odom_.x, odom_.y, odom_.theta});
-  // The coverage map follows the estimate: the scan at the best particle's pose after its update
-  // (the robot may have moved on since, if the update spanned cycles).
-  if (config_.planner == Planner::kExplore && measurement_scan(slam_scan_.stamp)) {
-    explorer_.integrate(slam_scan_, rbpf_.current_pose(slam_odometry_), config_.beams);
-  }
+  // The coverage map follows the estimate: the scan at the best particle's pose after its update.
+  measure_slam_scan();
+  return true;
+}
+
+bool MappingController::measure_slam_scan() {
+  if (config_.planner != Planner::kExplore || !measurement_scan(slam_scan_.stamp)) return false;
+  // At the filter's pose at the scan (the robot may have moved on since, if the update spanned
+  // cycles).
+  explorer_.integrate(slam_scan_, rbpf_.current_pose(slam_odometry_), config_.beams);
   return true;
 }
 

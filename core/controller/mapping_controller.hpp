@@ -149,6 +149,8 @@ class MappingController {
   bool integrate_slam();
   bool continue_slam();
   bool finish_slam(UpdateResult r);
+  // The SLAM update's scan into the coverage map (see measurement_scan); false when it takes none.
+  bool measure_slam_scan();
   // Whether the scan stamped `stamp` goes into the coverage map: every scan, or with
   // Measurement::kAtViewpoints the look's scans only. The maps that are the run's output take
   // every scan either way (the laser runs; only the exploration's knowledge is rationed).
