@@ -36,7 +36,8 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   if (!(m.refine_tolerance >= 0.0 && m.refine_tolerance <= 1.0) ||
       !(m.refine_angular_tolerance >= 0.0 && m.refine_angular_tolerance <= 1.0) ||
       !(m.refine_along >= 0.0 && m.refine_along <= 1e6) || !(m.normal_reach > 0.0 && m.normal_reach <= 100.0) ||
-      !(m.normal_flatness >= 0.0 && m.normal_flatness <= 1.0)) {
+      !(m.normal_flatness >= 0.0 && m.normal_flatness <= 1.0) ||
+      !(m.min_endpoint_spacing >= 0.0 && m.min_endpoint_spacing <= 1.0)) {
     return Status::kInvalidArgument;
   }
   for (const MotionModelParams* model : {&p.motion, &p.fallback_motion}) {
@@ -187,7 +188,9 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
     ++stats_.refused_updates;
     return UpdateResult::kRefused;
   }
-  const double scale = 1.0 / (params_.observation_gain * static_cast<double>(n));
+  // Each beam the match used stands for beams_per_kept() of the scan (endpoint thinning), so the
+  // weights stay as sharp as they would be on every beam.
+  const double scale = matcher_.beams_per_kept() / (params_.observation_gain * static_cast<double>(n));
   for (std::size_t i = 0; i < n; ++i) {
     Particle& p = current_[i];
     p.pose = new_poses_[i];

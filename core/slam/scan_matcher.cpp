@@ -191,8 +191,10 @@ Status ScanMatcher::init(Arena& arena) {
 
 void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double resolution) {
   count_ = 0;
+  valid_ = 0;
   resolution_ = resolution;
   const double inv_res = 1.0 / resolution;
+  const double spacing = p_.min_endpoint_spacing * inv_res;  // cells
   const std::size_t n = scan.beam_count <= scan.ranges.size() ? scan.beam_count : scan.ranges.size();
   const std::size_t stride = static_cast<std::size_t>(p_.beam_skip < 0 ? 0 : p_.beam_skip) + 1;
   for (std::size_t i = 0; i < n; i += stride) {
@@ -201,11 +203,16 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
         r > p_.usable_range || r * inv_res > kFarCells) {
       continue;
     }
+    ++valid_;
     const double a = mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
     const double c = std::cos(a), s = std::sin(a);
+    const double hit_x = (mount.x + r * c) * inv_res, hit_y = (mount.y + r * s) * inv_res;
+    if (count_ > 0 && spacing > 0.0) {
+      const double dx = hit_x - beams_[count_ - 1].hit_x, dy = hit_y - beams_[count_ - 1].hit_y;
+      if (dx * dx + dy * dy < spacing * spacing) continue;  // the last kept beam stands for it
+    }
     const double back = r - resolution;
-    beams_[count_++] = {(mount.x + r * c) * inv_res, (mount.y + r * s) * inv_res, (mount.x + back * c) * inv_res,
-                        (mount.y + back * s) * inv_res};
+    beams_[count_++] = {hit_x, hit_y, (mount.x + back * c) * inv_res, (mount.y + back * s) * inv_res};
   }
   const bool aligns_to_lines = p_.refine_to_lines && p_.refine_sigma > 0.0 && p_.refine_iterations > 0;
   if (aligns_to_lines) estimate_normals(p_.normal_reach * inv_res);

@@ -38,6 +38,15 @@ struct ScanMatcherParams {
   int kernel = 1;                   // window half-size in cells: GMapping `kernelSize` (at most kMaxKernel)
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
+  // A beam whose endpoint lies closer than this (m, in the robot frame) to the endpoint of the
+  // last beam kept is left out of the match. On a near wall consecutive beams end in the same
+  // cell: they cost evaluations and add no position information, only weight (Intel: 31 % of the
+  // valid beams at 5 cm). The filter counts each kept beam for the beams it stands for
+  // (ScanMatcher::beams_per_kept(), Rbpf's weights), so the weights stay as sharp as with every
+  // beam. The map update takes every beam. 0 keeps every beam. One cell of the default map:
+  // Intel 26 % less CPU per run at 0.064 m against 0.063, MIT Killian and the perturbed logs
+  // within their seed spread (docs/benchmarks/slam.md, "Endpoint thinning").
+  double min_endpoint_spacing = 0.05;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
   // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that
@@ -192,6 +201,9 @@ class ScanMatcher {
     return r.used == 0 || static_cast<double>(r.matched) < p_.min_matched_fraction * r.used;
   }
   std::size_t beams() const { return count_; }
+  // Valid beams of the prepared scan per beam the match uses (1 without thinning, see
+  // min_endpoint_spacing).
+  double beams_per_kept() const { return count_ == 0 ? 1.0 : static_cast<double>(valid_) / static_cast<double>(count_); }
   // Cache fills done since construction (for the benchmark's accounting).
   std::uint64_t anchors() const { return anchors_; }
   // Optimisations that also climbed from other heading peaks, and those where another peak won.
@@ -259,6 +271,7 @@ class ScanMatcher {
   std::array<Beam, config::kMaxBeams> beams_{};
   std::array<std::array<float, 2>, config::kMaxBeams> normals_{};  // robot frame; (0, 0): none
   std::size_t count_ = 0;
+  std::size_t valid_ = 0;  // beams of the prepared scan fit for matching, kept or not
   double resolution_ = 0.05;
   std::span<Window> windows_{};
   std::array<std::uint64_t, kMaxWindowShifts> window_masks_{};

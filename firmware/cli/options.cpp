@@ -89,6 +89,10 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_double(value, o.observation_gain) || !(o.observation_gain >= 0.001) || o.observation_gain > 1e6) {
       return bad("expected a gain in [0.001, 1e6]");
     }
+  } else if (name == "match-spacing") {
+    if (!parse_double(value, o.match_spacing) || !(o.match_spacing >= 0.0) || o.match_spacing > 1.0) {
+      return bad("expected metres in [0, 1]");
+    }
   } else if (name == "slam-particles-per-cycle") {
     std::uint64_t n = 0;
     if (!parse_u64(value, n) || n > core::config::kMaxParticles) {
@@ -371,6 +375,10 @@ Run:
   --observation-gain G     SLAM: the weights take the log-likelihood divided by G times the
                            particle count (default 3, GMapping's ogain; 1 weighs a scan 3 times
                            as strongly and resamples more often)
+  --match-spacing M        SLAM: the scan match leaves out a beam whose endpoint lies within M
+                           metres of the last kept beam's; the weights count each kept beam for
+                           those it stands for, the map takes every beam (default 0.05, one cell;
+                           0: every beam)
   --match-bound K          SLAM: a scan match farther than K standard deviations of the odometry
                            error model (plus one cell) from the odometry's prediction counts as
                            failed and the odometry proposal is used (default 3; 0: no bound)

@@ -15,6 +15,7 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   p.matcher.usable_range = usable_range;
   p.beams.usable_range = usable_range;
   p.observation_gain = o.observation_gain;
+  p.matcher.min_endpoint_spacing = o.match_spacing;
   p.plausible_sigmas = o.match_bound;
   if (o.guided_heading) p.follower_heading_search = core::RbpfParams::kGuidedHeadingSearch;
   if (o.fallback_noise) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "core/math/rng.hpp"
@@ -110,6 +111,49 @@ TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]")
   }
 }
 
+TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts the beams each stands for", "[matcher]") {
+  // 181 beams 1 degree apart, all ending on a circle around the sensor: consecutive endpoints lie
+  // 2 r sin(0.5 deg) apart, 1.75 cm at r = 1 m and 5.2 cm at 3 m.
+  const auto circle = [](float r) {
+    hal::LaserScan s;
+    s.angle_min = static_cast<float>(-M_PI / 2);
+    s.angle_increment = static_cast<float>(M_PI / 180);
+    s.range_min = 0.1f;
+    s.range_max = 30.0f;
+    s.beam_count = 181;
+    for (std::size_t i = 0; i < 181; ++i) {
+      s.ranges[i] = r;
+      s.valid[i] = 1;
+    }
+    return s;
+  };
+  core::ScanMatcher thinned;  // default: 5 cm
+  core::ScanMatcherParams every;
+  every.min_endpoint_spacing = 0.0;
+  core::ScanMatcher all(every);
+
+  hal::LaserScan near = circle(1.0f);
+  thinned.prepare(near, {}, 0.05);
+  all.prepare(near, {}, 0.05);
+  CHECK(all.beams() == 181);
+  CHECK(all.beams_per_kept() == 1.0);
+  // Every third beam: 2 sin(1.5 deg) = 5.24 cm is the first chord of at least 5 cm.
+  CHECK(thinned.beams() == 61);
+  CHECK(thinned.beams_per_kept() == Approx(181.0 / 61.0));
+
+  // Beams the match cannot use count for nothing: a NaN, one at the range limit, one too close.
+  near.ranges[10] = std::numeric_limits<float>::quiet_NaN();
+  near.ranges[20] = near.range_max;
+  near.ranges[30] = 0.05f;
+  all.prepare(near, {}, 0.05);
+  CHECK(all.beams() == 178);
+
+  const hal::LaserScan far = circle(3.0f);
+  thinned.prepare(far, {}, 0.05);
+  CHECK(thinned.beams() == 181);  // 5.24 cm apart: every beam stays
+  CHECK(thinned.beams_per_kept() == 1.0);
+}
+
 TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth than the wide climb", "[matcher]") {
   MatcherFixture f;
   core::ScanMatcherParams wide_only;
@@ -201,6 +245,10 @@ TEST_CASE("scan matcher: in a featureless corridor the point-to-line alignment f
   for (const double along : {core::ScanMatcherParams{}.refine_along, 0.0}) {  // the default, and none
     core::ScanMatcherParams params;
     params.refine_along = along;
+    // The singular system on every beam, as it was measured; with the default endpoint thinning
+    // it stays finite too, but its heading settles 17 mrad off (the default along share keeps it
+    // within the 5 mrad checked).
+    if (along == 0.0) params.min_endpoint_spacing = 0.0;
     core::ScanMatcher matcher(params);
     matcher.prepare(scan, {}, 0.05);
     core::MatchResult r;
@@ -413,6 +461,7 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference, the window c
     core::ScanMatcherParams params;
     params.kernel = kernel;
     params.cache_margin = margin;
+    params.min_endpoint_spacing = 0.0;  // the reference scores every beam
     core::ScanMatcher matcher(params);
     REQUIRE(matcher.init(f.arena) == core::Status::kOk);
     matcher.prepare(scan, {}, 0.05);
