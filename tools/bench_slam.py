@@ -79,6 +79,7 @@ def main():
     ap.add_argument("--particles", default="1,8,15,30,50,100")
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--datasets", default="intel,csail")
+    ap.add_argument("--extra", default="", help="more onboard flags for every run, e.g. '--match-spacing 0.05'")
     ap.add_argument("--no-header", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     onboard = os.path.join(args.build, "firmware/onboard")
@@ -109,7 +110,7 @@ def main():
             for seed in range(1, args.seeds + 1):
                 out = os.path.join(tmp, f"{name}-{n}-{seed}")
                 cmd = ["/usr/bin/time", "-f", "%M %e", onboard, "--hal", "replay", "--log", d["log"], "--mode", "slam",
-                       "--particles", str(n), "--seed", str(seed), "--no-progress", "--out", out]
+                       "--particles", str(n), "--seed", str(seed), "--no-progress", "--out", out] + args.extra.split()
                 if shutil.which("taskset"):
                     cmd = ["taskset", "-c", "0"] + cmd
                 r = run(cmd)

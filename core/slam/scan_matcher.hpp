@@ -39,14 +39,14 @@ struct ScanMatcherParams {
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
   // A beam whose endpoint lies closer than this (m, in the robot frame) to the endpoint of the
-  // last beam kept is left out of the match. On a near wall consecutive beams end in the same
-  // cell: they cost evaluations and add no position information, only weight (Intel: 31 % of the
-  // valid beams at 5 cm). The filter counts each kept beam for the beams it stands for
-  // (ScanMatcher::beams_per_kept(), Rbpf's weights), so the weights stay as sharp as with every
-  // beam. The map update takes every beam. 0 keeps every beam. One cell of the default map:
-  // Intel 26 % less CPU per run at 0.064 m against 0.063, MIT Killian and the perturbed logs
-  // within their seed spread (docs/benchmarks/slam.md, "Endpoint thinning").
-  double min_endpoint_spacing = 0.05;
+  // last beam kept is left out of the match (0: every beam is used). On a near wall consecutive
+  // beams end in the same cell: they cost evaluations and add weight, not position (at 5 cm:
+  // 31 % of Intel's valid beams, 50 % of CSAIL's 361-beam scans). Each kept beam counts in the
+  // weights for the beams it stands for (beams_per_kept()), so they stay as sharp as on every
+  // beam; the map update takes every beam. Off by default: at 5 cm Intel takes 26 % less CPU at
+  // 0.064 m against 0.063, FHW and Killian stay within their seed spread, but the perturbed ACES
+  // loses (0.41 m against 0.30 over 32 seeds; docs/benchmarks/slam.md, "Endpoint thinning").
+  double min_endpoint_spacing = 0.0;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
   // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that

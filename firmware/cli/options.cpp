@@ -377,8 +377,8 @@ Run:
                            as strongly and resamples more often)
   --match-spacing M        SLAM: the scan match leaves out a beam whose endpoint lies within M
                            metres of the last kept beam's; the weights count each kept beam for
-                           those it stands for, the map takes every beam (default 0.05, one cell;
-                           0: every beam)
+                           those it stands for, the map takes every beam (default 0: every beam;
+                           0.05, one cell, takes a quarter less CPU on Intel)
   --match-bound K          SLAM: a scan match farther than K standard deviations of the odometry
                            error model (plus one cell) from the odometry's prediction counts as
                            failed and the odometry proposal is used (default 3; 0: no bound)

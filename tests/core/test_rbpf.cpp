@@ -573,3 +573,29 @@ TEST_CASE("rbpf: the scan goes into each resampled survivor's map once, its copi
   // Fewer maps written, fewer patches cloned at the peak.
   CHECK(always.filter->patch_pool().high_water() < never.filter->patch_pool().high_water());
 }
+
+TEST_CASE("rbpf: with endpoint thinning each kept beam weighs for the beams it stands for", "[rbpf]") {
+  // At 15 cm spacing the drive's scans keep 120-140 of 181 beams. The weights must stay about
+  // as sharp as on every beam: the spread of the log weights, never resampled, after the same
+  // drive. Measured: 3.16 on every beam, 2.20 thinned, 1.60 thinned without the correction (the
+  // draws differ with the beams, so the spreads differ by more than the correction alone).
+  const auto log_spread = [](double spacing) {
+    FilterRig rig(16, [&](core::RbpfParams& p) {
+      p.resample_threshold = 0.0;
+      p.matcher.min_endpoint_spacing = spacing;
+    });
+    for (int i = 0; i < 8; ++i) rig.step(i);
+    double lo = 1.0, hi = 0.0;
+    for (const double w : rig.filter->normalized_weights()) {
+      lo = std::min(lo, w);
+      hi = std::max(hi, w);
+    }
+    REQUIRE(lo > 0.0);
+    return std::log(hi / lo);
+  };
+  const double every = log_spread(0.0), thinned = log_spread(0.15);
+  INFO("log(max / min weight): every beam " << every << ", thinned " << thinned);
+  REQUIRE(every > 0.5);
+  CHECK(thinned > 0.6 * every);
+  CHECK(thinned < 1.67 * every);
+}

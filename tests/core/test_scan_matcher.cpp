@@ -127,10 +127,10 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
     }
     return s;
   };
-  core::ScanMatcher thinned;  // default: 5 cm
-  core::ScanMatcherParams every;
-  every.min_endpoint_spacing = 0.0;
-  core::ScanMatcher all(every);
+  core::ScanMatcherParams one_cell;
+  one_cell.min_endpoint_spacing = 0.05;
+  core::ScanMatcher thinned(one_cell);
+  core::ScanMatcher all;  // the default: every beam
 
   hal::LaserScan near = circle(1.0f);
   thinned.prepare(near, {}, 0.05);
@@ -245,10 +245,6 @@ TEST_CASE("scan matcher: in a featureless corridor the point-to-line alignment f
   for (const double along : {core::ScanMatcherParams{}.refine_along, 0.0}) {  // the default, and none
     core::ScanMatcherParams params;
     params.refine_along = along;
-    // The singular system on every beam, as it was measured; with the default endpoint thinning
-    // it stays finite too, but its heading settles 17 mrad off (the default along share keeps it
-    // within the 5 mrad checked).
-    if (along == 0.0) params.min_endpoint_spacing = 0.0;
     core::ScanMatcher matcher(params);
     matcher.prepare(scan, {}, 0.05);
     core::MatchResult r;
@@ -461,7 +457,6 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference, the window c
     core::ScanMatcherParams params;
     params.kernel = kernel;
     params.cache_margin = margin;
-    params.min_endpoint_spacing = 0.0;  // the reference scores every beam
     core::ScanMatcher matcher(params);
     REQUIRE(matcher.init(f.arena) == core::Status::kOk);
     matcher.prepare(scan, {}, 0.05);
