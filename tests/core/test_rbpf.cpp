@@ -130,6 +130,10 @@ TEST_CASE("rbpf: absurd alignment, guidance and motion-model parameters are refu
   CHECK(refused([](core::ScanMatcherParams& m) { m.normal_reach = 0.0; }));
   CHECK(refused([](core::ScanMatcherParams& m) { m.normal_reach = -0.3; }));
   CHECK(refused([](core::ScanMatcherParams& m) { m.normal_flatness = 2.0; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.min_endpoint_spacing = -0.05; }));
+  CHECK(refused([&](core::ScanMatcherParams& m) { m.min_endpoint_spacing = nan; }));
+  CHECK(refused([](core::ScanMatcherParams& m) { m.min_endpoint_spacing = 5.0; }));
+  CHECK_FALSE(refused([](core::ScanMatcherParams& m) { m.min_endpoint_spacing = 0.05; }));
   CHECK_FALSE(refused([](core::ScanMatcherParams&) {}));
   const auto refused_filter = [&](auto&& spoil) {
     core::RbpfParams p;
