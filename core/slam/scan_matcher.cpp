@@ -191,7 +191,8 @@ Status ScanMatcher::init(Arena& arena) {
 
 void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double resolution) {
   count_ = 0;
-  valid_ = 0;
+  kept_count_ = 0;
+  double last_kept_x = 0.0, last_kept_y = 0.0;
   resolution_ = resolution;
   const double inv_res = 1.0 / resolution;
   const double spacing = p_.min_endpoint_spacing * inv_res;  // cells
@@ -203,14 +204,22 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
         r > p_.usable_range || r * inv_res > kFarCells) {
       continue;
     }
-    ++valid_;
     const double a = mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
     const double c = std::cos(a), s = std::sin(a);
     const double hit_x = (mount.x + r * c) * inv_res, hit_y = (mount.y + r * s) * inv_res;
-    if (count_ > 0 && spacing > 0.0) {
-      const double dx = hit_x - beams_[count_ - 1].hit_x, dy = hit_y - beams_[count_ - 1].hit_y;
-      if (dx * dx + dy * dy < spacing * spacing) continue;  // the last kept beam stands for it
+    // Every valid beam is kept for the surface normals (their neighbourhoods stay dense); the
+    // ones the last kept beam stands for are left out of every evaluation.
+    bool kept = true;
+    if (kept_count_ > 0 && spacing > 0.0) {
+      const double dx = hit_x - last_kept_x, dy = hit_y - last_kept_y;
+      kept = dx * dx + dy * dy >= spacing * spacing;
     }
+    if (kept) {
+      last_kept_x = hit_x;
+      last_kept_y = hit_y;
+      ++kept_count_;
+    }
+    kept_[count_] = kept;
     const double back = r - resolution;
     beams_[count_++] = {hit_x, hit_y, (mount.x + back * c) * inv_res, (mount.y + back * s) * inv_res};
   }
@@ -304,7 +313,7 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   for (std::size_t i = 0; i < count_; ++i) {
     Window& w = windows_[i];
     w.cached = false;
-    if (far || !cacheable_) continue;
+    if (far || !cacheable_ || !kept_[i]) continue;
     const Beam& b = beams_[i];
     w.x = floor_int(f.px + f.c * b.hit_x - f.s * b.hit_y);
     w.y = floor_int(f.py + f.s * b.hit_x + f.c * b.hit_y);
@@ -336,6 +345,7 @@ void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t strid
   const int m = p_.cache_margin;
   Reader reader{map.patches()};
   for (std::size_t i = 0; i < count_; i += stride) {
+    if (!kept_[i]) continue;
     const Beam& b = beams_[i];
     if (far) {
       sink.beam(i, b, 0.0, 0.0, kNoMatch, 0.0, 0.0, /*direct=*/true);
@@ -598,6 +608,7 @@ bool ScanMatcher::score_lanes(const SlamMap& map, const Pose2* poses, std::size_
   LaneInt matched{}, direct{};
   std::uint32_t used = 0;
   for (std::size_t i = 0; i < count_; i += stride) {
+    if (!kept_[i]) continue;
     const Beam& b = beams_[i];
     const Window& w = windows_[i];
     // beam_cells() per lane.
@@ -872,6 +883,7 @@ void ScanMatcher::heading_scores(const SlamMap& map, const Pose2& start, int ste
     const int kernel = p_.kernel;
     Reader reader{map.patches()};
     for (std::size_t i = 0; i < count_; i += stride) {
+      if (!kept_[i]) continue;
       const Beam& b = beams_[i];
       // The beam at every heading in turn: a near beam's endpoint stays in its cell for several
       // headings, and then its candidates, read once, serve them all.

@@ -39,13 +39,13 @@ struct ScanMatcherParams {
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
   // A beam whose endpoint lies closer than this (m, in the robot frame) to the endpoint of the
-  // last beam kept is left out of the match (0: every beam is used). On a near wall consecutive
-  // beams end in the same cell: they cost evaluations and add weight, not position (at 5 cm:
-  // 31 % of Intel's valid beams, 50 % of CSAIL's 361-beam scans). Each kept beam counts in the
-  // weights for the beams it stands for (beams_per_kept()), so they stay as sharp as on every
-  // beam; the map update takes every beam. Off by default: at 5 cm Intel takes 26 % less CPU at
-  // 0.064 m against 0.063, FHW and Killian stay within their seed spread, but the perturbed ACES
-  // loses (0.41 m against 0.30 over 32 seeds; docs/benchmarks/slam.md, "Endpoint thinning").
+  // last beam kept is left out of the match's evaluations (0: every beam is used). On a near
+  // wall consecutive beams end in the same cell: they cost evaluations and add weight, not
+  // position (at 5 cm: 31 % of Intel's valid beams, 50 % of CSAIL's 361-beam scans). The surface
+  // normals still come from every beam, and the map update takes every beam. Each kept beam
+  // counts in the weights for the beams it stands for (beams_per_kept()), so they stay as sharp
+  // as on every beam. Off by default until the exploring runs are measured with it
+  // (docs/benchmarks/slam.md, "Endpoint thinning").
   double min_endpoint_spacing = 0.0;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
@@ -203,7 +203,10 @@ class ScanMatcher {
   std::size_t beams() const { return count_; }
   // Valid beams of the prepared scan per beam the match uses (1 without thinning, see
   // min_endpoint_spacing).
-  double beams_per_kept() const { return count_ == 0 ? 1.0 : static_cast<double>(valid_) / static_cast<double>(count_); }
+  double beams_per_kept() const {
+    return kept_count_ == 0 ? 1.0 : static_cast<double>(count_) / static_cast<double>(kept_count_);
+  }
+  std::size_t kept_beams() const { return kept_count_; }
   // Cache fills done since construction (for the benchmark's accounting).
   std::uint64_t anchors() const { return anchors_; }
   // Optimisations that also climbed from other heading peaks, and those where another peak won.
@@ -271,7 +274,9 @@ class ScanMatcher {
   std::array<Beam, config::kMaxBeams> beams_{};
   std::array<std::array<float, 2>, config::kMaxBeams> normals_{};  // robot frame; (0, 0): none
   std::size_t count_ = 0;
-  std::size_t valid_ = 0;  // beams of the prepared scan fit for matching, kept or not
+  // Which beams the evaluations use (min_endpoint_spacing), and how many.
+  std::array<bool, config::kMaxBeams> kept_{};
+  std::size_t kept_count_ = 0;
   double resolution_ = 0.05;
   std::span<Window> windows_{};
   std::array<std::uint64_t, kMaxWindowShifts> window_masks_{};

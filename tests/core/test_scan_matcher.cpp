@@ -135,10 +135,12 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
   hal::LaserScan near = circle(1.0f);
   thinned.prepare(near, {}, 0.05);
   all.prepare(near, {}, 0.05);
-  CHECK(all.beams() == 181);
+  CHECK(all.kept_beams() == 181);
   CHECK(all.beams_per_kept() == 1.0);
-  // Every third beam: 2 sin(1.5 deg) = 5.24 cm is the first chord of at least 5 cm.
-  CHECK(thinned.beams() == 61);
+  // Every third beam: 2 sin(1.5 deg) = 5.24 cm is the first chord of at least 5 cm. The others
+  // stay prepared (for the surface normals) but out of every evaluation.
+  CHECK(thinned.beams() == 181);
+  CHECK(thinned.kept_beams() == 61);
   CHECK(thinned.beams_per_kept() == Approx(181.0 / 61.0));
 
   // Beams the match cannot use count for nothing: a NaN, one at the range limit, one too close.
@@ -147,11 +149,28 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
   near.ranges[30] = 0.05f;
   all.prepare(near, {}, 0.05);
   CHECK(all.beams() == 178);
+  CHECK(all.kept_beams() == 178);
 
   const hal::LaserScan far = circle(3.0f);
   thinned.prepare(far, {}, 0.05);
-  CHECK(thinned.beams() == 181);  // 5.24 cm apart: every beam stays
+  CHECK(thinned.kept_beams() == 181);  // 5.24 cm apart: every beam stays
   CHECK(thinned.beams_per_kept() == 1.0);
+
+  // A scan matched with thinning scores only the kept beams.
+  MatcherFixture f;
+  const hal::TimeUs t = f.build_map();
+  const core::Pose2 truth{6.0, 4.5, 0.3};
+  const hal::LaserScan room = f.scan_at(truth, t);
+  thinned.prepare(room, {}, 0.05);
+  all.prepare(room, {}, 0.05);
+  REQUIRE(thinned.kept_beams() < all.kept_beams());
+  CHECK(thinned.evaluate(f.map, truth, 1, core::MatchTerms::kScore).used == thinned.kept_beams());
+  CHECK(all.evaluate(f.map, truth, 1, core::MatchTerms::kScore).used == all.kept_beams());
+  core::MatchResult r;
+  std::uint32_t evals = 0;
+  const core::Pose2 found = thinned.optimize(f.map, {truth.x + 0.08, truth.y - 0.05, truth.theta + 0.04}, 0.2, r, evals);
+  CHECK(std::hypot(found.x - truth.x, found.y - truth.y) < 0.035);
+  CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.01);
 }
 
 TEST_CASE("scan matcher: the sharp-kernel alignment lands closer to the truth than the wide climb", "[matcher]") {
