@@ -207,8 +207,8 @@ void ScanMatcher::prepare(const hal::LaserScan& scan, const Pose2& mount, double
     const double a = mount.theta + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
     const double c = std::cos(a), s = std::sin(a);
     const double hit_x = (mount.x + r * c) * inv_res, hit_y = (mount.y + r * s) * inv_res;
-    // Every valid beam is kept for the surface normals (their neighbourhoods stay dense); the
-    // ones the last kept beam stands for are left out of every evaluation.
+    // Every valid beam is prepared, so the surface normals' neighbourhoods stay dense; those the
+    // last kept beam stands for are left out of every evaluation.
     bool kept = true;
     if (kept_count_ > 0 && spacing > 0.0) {
       const double dx = hit_x - last_kept_x, dy = hit_y - last_kept_y;
