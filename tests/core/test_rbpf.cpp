@@ -581,7 +581,7 @@ TEST_CASE("rbpf: the scan goes into each resampled survivor's map once, its copi
 TEST_CASE("rbpf: with endpoint thinning each kept beam weighs for the beams it stands for", "[rbpf]") {
   // At 15 cm spacing the drive's scans keep 120-140 of 181 beams. The weights must stay about
   // as sharp as on every beam: the spread of the log weights, never resampled, after the same
-  // drive. Measured: 3.16 on every beam, 2.20 thinned, 1.60 thinned without the correction (the
+  // drive. Measured: 3.16 on every beam, 2.84 thinned, 2.09 thinned without the correction (the
   // draws differ with the beams, so the spreads differ by more than the correction alone).
   const auto log_spread = [](double spacing) {
     FilterRig rig(16, [&](core::RbpfParams& p) {
@@ -600,6 +600,6 @@ TEST_CASE("rbpf: with endpoint thinning each kept beam weighs for the beams it s
   const double every = log_spread(0.0), thinned = log_spread(0.15);
   INFO("log(max / min weight): every beam " << every << ", thinned " << thinned);
   REQUIRE(every > 0.5);
-  CHECK(thinned > 0.6 * every);
-  CHECK(thinned < 1.67 * every);
+  CHECK(thinned > 0.8 * every);
+  CHECK(thinned < 1.25 * every);
 }
