@@ -44,9 +44,10 @@ struct ScanMatcherParams {
   // position (at 5 cm: 31 % of Intel's valid beams, 50 % of CSAIL's 361-beam scans). The surface
   // normals still come from every beam, and the map update takes every beam. Each kept beam
   // counts in the weights for the beams it stands for (beams_per_kept()), so they stay as sharp
-  // as on every beam. Off by default: at 5 cm Intel's update takes 5.9 ms instead of 8.3, the
-  // perturbed logs and the exploring runs stay within their seed spread, but Intel's worst seed
-  // of ten sits at 0.0695 m (docs/benchmarks/slam.md, "Endpoint thinning").
+  // as on every beam. Off by default: at 5 cm Intel's update takes 5.9 ms instead of 8.3 at the
+  // same accuracy, ACES, Killian and the exploring runs stay within their seed spread, but the
+  // perturbed FHW loses (0.28 m against 0.24 over 48 seeds; docs/benchmarks/slam.md,
+  // "Endpoint thinning").
   double min_endpoint_spacing = 0.0;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
