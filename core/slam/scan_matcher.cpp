@@ -313,7 +313,7 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
   for (std::size_t i = 0; i < count_; ++i) {
     Window& w = windows_[i];
     w.cached = false;
-    if (far || !cacheable_ || !kept_[i]) continue;
+    if (far || !cacheable_) continue;  // every beam: the alignment uses them all
     const Beam& b = beams_[i];
     w.x = floor_int(f.px + f.c * b.hit_x - f.s * b.hit_y);
     w.y = floor_int(f.py + f.s * b.hit_x + f.c * b.hit_y);
@@ -337,15 +337,17 @@ void ScanMatcher::anchor(const SlamMap& map, const Pose2& pose) {
 }
 
 template <class Sink>
-void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const {
+void ScanMatcher::visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Beams beams,
+                        Sink& sink) const {
   const GridGeometry& g = map.geometry();
   const Frame f = frame_of(g, pose);
   const bool far = is_far(f);
   const int k = p_.kernel;
   const int m = p_.cache_margin;
   Reader reader{map.patches()};
+  const bool every_beam = beams == Beams::kAll;
   for (std::size_t i = 0; i < count_; i += stride) {
-    if (!kept_[i]) continue;
+    if (!every_beam && !kept_[i]) continue;
     const Beam& b = beams_[i];
     if (far) {
       sink.beam(i, b, 0.0, 0.0, kNoMatch, 0.0, 0.0, /*direct=*/true);
@@ -510,7 +512,7 @@ MatchResult ScanMatcher::score(const SlamMap& map, const Pose2& pose, std::size_
   const double inv_sigma = 1.0 / sigma, inv_lsigma = 1.0 / p_.likelihood_sigma;
   const auto run = [&](auto terms_tag) {
     ScoreSink<decltype(terms_tag)::value> sink{{d2_scale, inv_sigma, inv_lsigma, p_.null_likelihood}};
-    visit(map, pose, stride, use_cache, sink);
+    visit(map, pose, stride, use_cache, Beams::kKept, sink);
     return sink.out;
   };
   switch (terms) {
@@ -723,12 +725,12 @@ Pose2 ScanMatcher::align(const SlamMap& map, const Pose2& start, double sigma, i
   // longer serves the pose; its score and the next pose.
   const auto pair = [&](auto make, Pose2& next, bool& stepped) {
     auto sink = make();
-    visit(map, current, 1, !windows_.empty(), sink);
+    visit(map, current, 1, !windows_.empty(), Beams::kAll, sink);
     ++evaluations;
     if (cache_stale(sink.out)) {
       anchor(map, current);
       sink = make();
-      visit(map, current, 1, !windows_.empty(), sink);
+      visit(map, current, 1, !windows_.empty(), Beams::kAll, sink);
     }
     stepped = sink.next_pose(g, current, next);
     return sink.out;

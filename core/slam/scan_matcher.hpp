@@ -39,16 +39,18 @@ struct ScanMatcherParams {
   double usable_range = 30.0;       // m; longer beams are not used for matching (GMapping maxUrange)
   int beam_skip = 0;                // use every (beam_skip+1)-th beam (GMapping `lskip`)
   // A beam whose endpoint lies closer than this (m, in the robot frame) to the endpoint of the
-  // last beam kept is left out of the match's evaluations (0: every beam is used). On a near
-  // wall consecutive beams end in the same cell: they cost evaluations and add weight, not
-  // position (at 5 cm: 31 % of Intel's valid beams, 50 % of CSAIL's 361-beam scans). The surface
-  // normals still come from every beam, and the map update takes every beam. Each kept beam
-  // counts in the weights for the beams it stands for (beams_per_kept()), so they stay as sharp
-  // as on every beam. Off by default: at 5 cm Intel's update takes 5.9 ms instead of 8.3 at the
-  // same accuracy, ACES, Killian and the exploring runs stay within their seed spread, but the
-  // perturbed FHW loses (0.28 m against 0.24 over 48 seeds; docs/benchmarks/slam.md,
-  // "Endpoint thinning").
-  double min_endpoint_spacing = 0.0;
+  // last beam kept is left out of the heading search, the climb, the proposal and the fit (0:
+  // every beam is used). On a near wall consecutive beams end in the same cell: they cost
+  // evaluations and add weight, not position (at 5 cm: 31 % of Intel's valid beams, 50 % of
+  // CSAIL's 361-beam scans). Each kept beam counts in the weights for the beams it stands for
+  // (beams_per_kept()), so they stay as sharp as on every beam. The alignment, the surface
+  // normals and the map update take every beam: aligned on the kept beams only, the perturbed
+  // FHW lost (0.285 m against 0.228 on seeds 1-16), since the first beam of each group is kept
+  // and the alignment's point-to-point part pulls it towards the cell mean its group made.
+  // At 5 cm Intel's update takes 18 % less time; Intel (twenty seeds), ACES, FHW and the
+  // exploring runs stay within their seed spread, MIT Killian improves (1.69 m against 2.17
+  // over 48 seeds; docs/benchmarks/slam.md, "Endpoint thinning").
+  double min_endpoint_spacing = 0.05;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)
   // Step halvings (GMapping `iterations`: 5). Two suffice here (steps 5 and 2.5 cm): below that
@@ -226,8 +228,11 @@ class ScanMatcher {
   // (from the window cache with use_cache where it covers the beam, else read from the map; same
   // arithmetic either way) goes to sink.beam(index, beam, endpoint_x, endpoint_y, d2 or kNoMatch,
   // mean_x, mean_y, direct), the endpoint at `pose` in cells (0, 0 for a pose that sees nothing).
+  // Only the kept beams (min_endpoint_spacing) with kKept, every beam with kAll.
+  enum class Beams { kKept, kAll };
   template <class Sink>
-  void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Sink& sink) const;
+  void visit(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, Beams beams,
+             Sink& sink) const;
   MatchResult score(const SlamMap& map, const Pose2& pose, std::size_t stride, bool use_cache, double sigma,
                     MatchTerms terms) const;
   // Up to kLanes poses side by side (evaluate_cached()'s batches); false, with nothing written,

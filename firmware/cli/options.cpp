@@ -375,10 +375,11 @@ Run:
   --observation-gain G     SLAM: the weights take the log-likelihood divided by G times the
                            particle count (default 3, GMapping's ogain; 1 weighs a scan 3 times
                            as strongly and resamples more often)
-  --match-spacing M        SLAM: the scan match leaves out a beam whose endpoint lies within M
-                           metres of the last kept beam's; the weights count each kept beam for
-                           those it stands for, the map takes every beam (default 0: every beam;
-                           0.05, one cell, takes a quarter less CPU on Intel)
+  --match-spacing M        SLAM: the scan match's heading search, climb, proposal and fit leave
+                           out a beam whose endpoint lies within M metres of the last kept
+                           beam's; the weights count each kept beam for those it stands for, the
+                           alignment and the map take every beam (default 0.05, one cell: 18 %
+                           less CPU on Intel; 0: every beam everywhere)
   --match-bound K          SLAM: a scan match farther than K standard deviations of the odometry
                            error model (plus one cell) from the odometry's prediction counts as
                            failed and the odometry proposal is used (default 3; 0: no bound)

@@ -31,7 +31,7 @@ struct Options {
   int particles = 30;
   double usable_range = 30.0;  // m: beams longer than this are not matched nor marked as hits
   double observation_gain = 3.0;  // SLAM weights: log-likelihood / (gain * particles) (GMapping ogain)
-  double match_spacing = 0.0;  // SLAM: core::ScanMatcherParams::min_endpoint_spacing (m)
+  double match_spacing = 0.05;  // SLAM: core::ScanMatcherParams::min_endpoint_spacing (m)
   double match_bound = 3.0;  // SLAM: matches beyond K sigma of the odometry's error are failed ones
   bool guided_heading = false;  // SLAM: core::RbpfParams::follower_heading_search
   // SLAM: the odometry error a particle whose match failed samples (core::RbpfParams::

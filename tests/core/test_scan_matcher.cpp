@@ -130,7 +130,9 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
   core::ScanMatcherParams one_cell;
   one_cell.min_endpoint_spacing = 0.05;
   core::ScanMatcher thinned(one_cell);
-  core::ScanMatcher all;  // the default: every beam
+  core::ScanMatcherParams every_beam;
+  every_beam.min_endpoint_spacing = 0.0;
+  core::ScanMatcher all(every_beam);
 
   hal::LaserScan near = circle(1.0f);
   thinned.prepare(near, {}, 0.05);
@@ -471,9 +473,13 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference, the window c
   const hal::LaserScan scan = f.scan_at(truth, t);
   // The default (kernel 1, margin 1) and the other shapes the cache's 8 x 8 bitboard holds
   // (kernel + margin <= 2); beyond it (1 + 2) the matcher keeps no cache and reads the map.
+  // Every beam (the plain reference's model) and thinned (the default): the cache and the lanes
+  // must change nothing either way.
+  for (const double spacing : {0.0, core::ScanMatcherParams{}.min_endpoint_spacing})
   for (const auto& [kernel, margin] : {std::pair{1, 1}, std::pair{0, 2}, std::pair{2, 0}, std::pair{0, 0}, std::pair{1, 2}}) {
-    INFO("kernel " << kernel << " margin " << margin);
+    INFO("spacing " << spacing << " kernel " << kernel << " margin " << margin);
     core::ScanMatcherParams params;
+    params.min_endpoint_spacing = spacing;
     params.kernel = kernel;
     params.cache_margin = margin;
     core::ScanMatcher matcher(params);
@@ -512,18 +518,22 @@ TEST_CASE("scan matcher evaluation agrees with the plain reference, the window c
       for (const core::Pose2& x : poses) {
         const core::MatchResult direct = matcher.evaluate(f.map, x);
         const core::MatchResult cached = matcher.evaluate_cached(f.map, x);
-        const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
         // The cache only decides where cells are read from: bit-identical results.
         REQUIRE(cached.score == direct.score);
         REQUIRE(cached.log_likelihood == direct.log_likelihood);
         REQUIRE(cached.matched == direct.matched);
-        // The optimised arithmetic (cell units, tabulated fullness, polynomial exp) against the
-        // plain one: the same beams match (up to an endpoint exactly on a cell border), the same
-        // values to rounding.
-        CHECK(std::abs(static_cast<double>(direct.matched) - static_cast<double>(ref.matched)) <= 1.0);
-        CHECK(direct.used == ref.used);
-        CHECK(direct.score == Approx(ref.score).epsilon(1e-3));
-        CHECK(direct.log_likelihood == Approx(ref.log_likelihood).epsilon(1e-3));
+        if (spacing == 0.0) {
+          // The optimised arithmetic (cell units, tabulated fullness, polynomial exp) against the
+          // plain one: the same beams match (up to an endpoint exactly on a cell border), the
+          // same values to rounding.
+          const core::MatchResult ref = reference_evaluate(f.map, scan, matcher.params(), x);
+          CHECK(std::abs(static_cast<double>(direct.matched) - static_cast<double>(ref.matched)) <= 1.0);
+          CHECK(direct.used == ref.used);
+          CHECK(direct.score == Approx(ref.score).epsilon(1e-3));
+          CHECK(direct.log_likelihood == Approx(ref.log_likelihood).epsilon(1e-3));
+        } else {
+          CHECK(direct.used == matcher.kept_beams());
+        }
         cached_beams += cached.used - cached.direct;
         total_beams += cached.used;
       }
