@@ -49,7 +49,7 @@ struct ScanMatcherParams {
   // and the alignment's point-to-point part pulls it towards the cell mean its group made.
   // At 5 cm Intel's update takes 18 % less time; Intel (twenty seeds), ACES, FHW and the
   // exploring runs stay within their seed spread, MIT Killian improves (1.69 m against 2.17
-  // over 48 seeds; docs/benchmarks/slam.md, "Endpoint thinning").
+  // over 48 seeds; docs/benchmarks/slam.md, "Endpoint thinning on by default").
   double min_endpoint_spacing = 0.05;
   double linear_step = 0.05;        // m, first hill-climbing step (GMapping `lstep`)
   double angular_step = 0.05;       // rad (GMapping `astep`)

@@ -171,6 +171,9 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
   core::MatchResult r;
   std::uint32_t evals = 0;
   const core::Pose2 found = thinned.optimize(f.map, {truth.x + 0.08, truth.y - 0.05, truth.theta + 0.04}, 0.2, r, evals);
+  // The alignment, whose counts optimize() reports, takes every beam: aligned on the kept ones,
+  // the point-to-point pull of each group's first beam cost the perturbed FHW.
+  CHECK(r.used == thinned.beams());
   CHECK(std::hypot(found.x - truth.x, found.y - truth.y) < 0.035);
   CHECK(std::abs(core::normalize_angle(found.theta - truth.theta)) < 0.01);
 }
