@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/grid/ray_trace.hpp"
+#include "core/slam/patch_bound.hpp"
 #include "core/slam/resampling.hpp"
 
 namespace core {
@@ -408,6 +409,8 @@ bool Rbpf::enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> po
   // A patch held by r maps and written by t of them costs min(t, r - 1) clones: each writer but
   // the last holder copies it and drops its reference (every holder is a current particle, the
   // spare set is cleared at resampling). Right after resampling this is what the pool must hold.
+  const std::size_t free = pool_.capacity() - pool_.in_use();
+  if (touched_patches_bound(scan, poses, params_.beams, patch_grid_) <= free) return true;  // even all new
   std::size_t needed = 0;
   const std::size_t beams = std::min<std::size_t>(scan.beam_count, scan.ranges.size());
   std::fill(clones_.begin(), clones_.end(), 0);
@@ -435,7 +438,7 @@ bool Rbpf::enough_capacity(const hal::LaserScan& scan, std::span<const Pose2> po
       });
     }
   }
-  return needed <= pool_.capacity() - pool_.in_use();
+  return needed <= free;
 }
 
 void Rbpf::normalize() {

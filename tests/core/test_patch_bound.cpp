@@ -1,0 +1,108 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <set>
+#include <utility>
+
+#include "core/grid/ray_trace.hpp"
+#include "core/math/rng.hpp"
+#include "core/slam/patch_bound.hpp"
+
+namespace {
+// The patches the scan's segments cross from `pose`, traced beam by beam as the capacity
+// check's exact count does.
+std::size_t touched_by_tracing(const hal::LaserScan& scan, const core::Pose2& pose, const core::BeamModelParams& beams,
+                               const core::GridGeometry& patch_grid) {
+  std::set<std::pair<int, int>> touched;
+  const core::Pose2 sensor = core::compose(pose, beams.laser_mount);
+  for (std::size_t b = 0; b < scan.beam_count; ++b) {
+    double ex = 0.0, ey = 0.0;
+    bool hit = false;
+    if (!core::beam_segment(scan, b, sensor, beams, ex, ey, hit)) continue;
+    core::trace_ray(patch_grid, sensor.x, sensor.y, ex, ey, [&](core::CellIndex c, double) {
+      touched.insert({c.x, c.y});
+      return true;
+    });
+  }
+  return touched.size();
+}
+}  // namespace
+
+TEST_CASE("patch bound: never below the patches a scan's traced segments cross", "[rbpf]") {
+  // 0.4 m patches (fine, so that a box a little too small shows) over 25.6 m x 12.8 m, with
+  // poses inside, at the edges and outside the grid, scans with hits, no-return beams, NaN, inf
+  // and negative ranges, and a laser mounted off the robot's centre and turned.
+  const core::GridGeometry patch_grid{0.0, 0.0, 0.4, 64, 32};
+  core::BeamModelParams beams;
+  beams.laser_mount = {0.5, -0.3, 0.4};
+  core::Rng rng(3);
+  std::size_t exact_sum = 0, bound_sum = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    hal::LaserScan scan;
+    scan.angle_min = static_cast<float>(-M_PI / 2);
+    scan.angle_increment = static_cast<float>(M_PI / 180);
+    scan.range_min = 0.1f;
+    scan.range_max = 8.0f;
+    scan.beam_count = 181;
+    const double typical = 0.5 + 7.0 * rng.uniform();
+    for (std::size_t i = 0; i < scan.beam_count; ++i) {
+      const double u = rng.uniform();
+      float r = static_cast<float>(typical * (0.5 + rng.uniform()));
+      if (u < 0.05) r = std::numeric_limits<float>::quiet_NaN();
+      else if (u < 0.08) r = std::numeric_limits<float>::infinity();
+      else if (u < 0.10) r = -1.0f;
+      else if (u < 0.20) r = scan.range_max;  // no return: clears up to max_clear_range
+      scan.ranges[i] = r;
+      scan.valid[i] = 1;
+    }
+    const core::Pose2 pose{-2.0 + 29.6 * rng.uniform(), -2.0 + 16.8 * rng.uniform(), 2.0 * M_PI * rng.uniform()};
+    const std::size_t exact = touched_by_tracing(scan, pose, beams, patch_grid);
+    const std::size_t bound = core::touched_patches_bound(scan, {&pose, 1}, beams, patch_grid);
+    INFO("trial " << trial << " pose " << pose.x << " " << pose.y << " " << pose.theta);
+    REQUIRE(bound >= exact);
+    exact_sum += exact;
+    bound_sum += bound;
+  }
+  // A bound worth having: within a few times the exact count, not the whole grid every time.
+  INFO("exact " << exact_sum << " bound " << bound_sum);
+  CHECK(bound_sum < 4 * exact_sum);
+  CHECK(bound_sum < 300 * 64 * 32 / 2);
+
+  // One beam: the box is the segment's own, so a bound from the wrong sensor pose or a box cut
+  // short shows as a traced patch outside it.
+  for (int trial = 0; trial < 3000; ++trial) {
+    hal::LaserScan one;
+    one.angle_min = static_cast<float>(2.0 * M_PI * rng.uniform());
+    one.angle_increment = 0.01f;
+    one.range_min = 0.1f;
+    one.range_max = 8.0f;
+    one.beam_count = 1;
+    one.ranges[0] = static_cast<float>(0.2 + 7.5 * rng.uniform());
+    one.valid[0] = 1;
+    const core::Pose2 pose{25.6 * rng.uniform(), 12.8 * rng.uniform(), 2.0 * M_PI * rng.uniform()};
+    INFO("one beam, trial " << trial);
+    REQUIRE(core::touched_patches_bound(one, {&pose, 1}, beams, patch_grid) >=
+            touched_by_tracing(one, pose, beams, patch_grid));
+  }
+
+  // Summed over poses, the bound adds the per-pose bounds.
+  hal::LaserScan wall;
+  wall.angle_min = 0.0f;
+  wall.angle_increment = 0.01f;
+  wall.range_min = 0.1f;
+  wall.range_max = 30.0f;
+  wall.beam_count = 10;
+  for (std::size_t i = 0; i < wall.beam_count; ++i) {
+    wall.ranges[i] = 3.0f;
+    wall.valid[i] = 1;
+  }
+  const core::Pose2 poses[] = {{5.0, 5.0, 0.0}, {12.0, 3.0, 1.0}};
+  CHECK(core::touched_patches_bound(wall, poses, beams, patch_grid) ==
+        core::touched_patches_bound(wall, {&poses[0], 1}, beams, patch_grid) +
+            core::touched_patches_bound(wall, {&poses[1], 1}, beams, patch_grid));
+  // Nothing usable in the scan: at most the sensor's own patch.
+  for (std::size_t i = 0; i < wall.beam_count; ++i) wall.valid[i] = 0;
+  CHECK(core::touched_patches_bound(wall, {&poses[0], 1}, beams, patch_grid) <= 1);
+}
