@@ -9,6 +9,7 @@
 #include "core/grid/ray_trace.hpp"
 #include "core/math/rng.hpp"
 #include "core/slam/patch_bound.hpp"
+#include "tests/support/laser_scans.hpp"
 
 namespace {
 // The patches the scan's segments cross from `pose`, traced beam by beam as the capacity
@@ -40,12 +41,8 @@ TEST_CASE("patch bound: never below the patches a scan's traced segments cross",
   core::Rng rng(3);
   std::size_t exact_sum = 0, bound_sum = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    hal::LaserScan scan;
-    scan.angle_min = static_cast<float>(-M_PI / 2);
-    scan.angle_increment = static_cast<float>(M_PI / 180);
-    scan.range_min = 0.1f;
-    scan.range_max = 8.0f;
-    scan.beam_count = 181;
+    hal::LaserScan scan =
+        test_support::uniform_scan(static_cast<float>(-M_PI / 2), static_cast<float>(M_PI / 180), 0.1f, 8.0f, 181, 1.0f);
     const double typical = 0.5 + 7.0 * rng.uniform();
     for (std::size_t i = 0; i < scan.beam_count; ++i) {
       const double u = rng.uniform();
@@ -55,7 +52,6 @@ TEST_CASE("patch bound: never below the patches a scan's traced segments cross",
       else if (u < 0.10) r = -1.0f;
       else if (u < 0.20) r = scan.range_max;  // no return: clears up to max_clear_range
       scan.ranges[i] = r;
-      scan.valid[i] = 1;
     }
     const core::Pose2 pose{-2.0 + 29.6 * rng.uniform(), -2.0 + 16.8 * rng.uniform(), 2.0 * M_PI * rng.uniform()};
     const std::size_t exact = touched_by_tracing(scan, pose, beams, patch_grid);
@@ -73,14 +69,9 @@ TEST_CASE("patch bound: never below the patches a scan's traced segments cross",
   // One beam: the box is the segment's own, so a bound from the wrong sensor pose or a box cut
   // short shows as a traced patch outside it.
   for (int trial = 0; trial < 3000; ++trial) {
-    hal::LaserScan one;
-    one.angle_min = static_cast<float>(2.0 * M_PI * rng.uniform());
-    one.angle_increment = 0.01f;
-    one.range_min = 0.1f;
-    one.range_max = 8.0f;
-    one.beam_count = 1;
-    one.ranges[0] = static_cast<float>(0.2 + 7.5 * rng.uniform());
-    one.valid[0] = 1;
+    const float angle = static_cast<float>(2.0 * M_PI * rng.uniform());
+    const hal::LaserScan one =
+        test_support::uniform_scan(angle, 0.01f, 0.1f, 8.0f, 1, static_cast<float>(0.2 + 7.5 * rng.uniform()));
     const core::Pose2 pose{25.6 * rng.uniform(), 12.8 * rng.uniform(), 2.0 * M_PI * rng.uniform()};
     INFO("one beam, trial " << trial);
     REQUIRE(core::touched_patches_bound(one, {&pose, 1}, beams, patch_grid) >=
@@ -88,16 +79,7 @@ TEST_CASE("patch bound: never below the patches a scan's traced segments cross",
   }
 
   // Summed over poses, the bound adds the per-pose bounds.
-  hal::LaserScan wall;
-  wall.angle_min = 0.0f;
-  wall.angle_increment = 0.01f;
-  wall.range_min = 0.1f;
-  wall.range_max = 30.0f;
-  wall.beam_count = 10;
-  for (std::size_t i = 0; i < wall.beam_count; ++i) {
-    wall.ranges[i] = 3.0f;
-    wall.valid[i] = 1;
-  }
+  hal::LaserScan wall = test_support::uniform_scan(0.0f, 0.01f, 0.1f, 30.0f, 10, 3.0f);
   const core::Pose2 poses[] = {{5.0, 5.0, 0.0}, {12.0, 3.0, 1.0}};
   CHECK(core::touched_patches_bound(wall, poses, beams, patch_grid) ==
         core::touched_patches_bound(wall, {&poses[0], 1}, beams, patch_grid) +

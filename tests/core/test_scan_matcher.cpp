@@ -10,6 +10,7 @@
 #include "core/slam/scan_matcher.hpp"
 #include "sim_hal/robot/sim_laser.hpp"
 #include "tests/support/box_world.hpp"
+#include "tests/support/laser_scans.hpp"
 #include "tests/support/reference_slam_map.hpp"
 
 namespace {
@@ -115,17 +116,7 @@ TEST_CASE("scan matcher: endpoint thinning keeps one beam per spacing and counts
   // 181 beams 1 degree apart, all ending on a circle around the sensor: consecutive endpoints lie
   // 2 r sin(0.5 deg) apart, 1.75 cm at r = 1 m and 5.2 cm at 3 m.
   const auto circle = [](float r) {
-    hal::LaserScan s;
-    s.angle_min = static_cast<float>(-M_PI / 2);
-    s.angle_increment = static_cast<float>(M_PI / 180);
-    s.range_min = 0.1f;
-    s.range_max = 30.0f;
-    s.beam_count = 181;
-    for (std::size_t i = 0; i < 181; ++i) {
-      s.ranges[i] = r;
-      s.valid[i] = 1;
-    }
-    return s;
+    return test_support::uniform_scan(static_cast<float>(-M_PI / 2), static_cast<float>(M_PI / 180), 0.1f, 30.0f, 181, r);
   };
   core::ScanMatcherParams one_cell;
   one_cell.min_endpoint_spacing = 0.05;
