@@ -28,8 +28,10 @@ std::size_t touched_patches_bound(const hal::LaserScan& scan, std::span<const Po
   x1 += kMargin;
   y1 += kMargin;
   const GridGeometry& g = patch_grid;
+  // The patch index of v, limited to [-1, cells] before the cast: a coordinate far off the grid
+  // must not overflow long.
   const auto index = [](double v, double origin, double size, int cells) {
-    return std::clamp(static_cast<long>(std::floor((v - origin) / size)), -1L, static_cast<long>(cells));
+    return static_cast<long>(std::fmax(-1.0, std::fmin(std::floor((v - origin) / size), static_cast<double>(cells))));
   };
   std::size_t bound = 0;
   for (const Pose2& pose : poses) {
