@@ -108,3 +108,14 @@ TEST_CASE("a large map gets more patches the more particles, the largest at the 
   o.particles = 30;
   CHECK(firmware::slam_params(o, {}, 30.0).map_geometry.width == 0);
 }
+
+TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
+  // firmware::Options keeps its own literals (it does not include the SLAM headers); the run
+  // must still get what core/ documents as the default.
+  const core::RbpfParams p = firmware::slam_params(firmware::Options{}, {}, 30.0);
+  const core::RbpfParams core_default;
+  CHECK(p.matcher.min_endpoint_spacing == core_default.matcher.min_endpoint_spacing);
+  CHECK(p.observation_gain == core_default.observation_gain);
+  CHECK(p.plausible_sigmas == core_default.plausible_sigmas);
+  CHECK(p.follower_heading_search == core_default.follower_heading_search);
+}
