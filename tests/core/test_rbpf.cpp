@@ -581,8 +581,9 @@ TEST_CASE("rbpf: the scan goes into each resampled survivor's map once, its copi
 TEST_CASE("rbpf: with endpoint thinning each kept beam weighs for the beams it stands for", "[rbpf]") {
   // At 15 cm spacing the drive's scans keep 120-140 of 181 beams. The weights must stay about
   // as sharp as on every beam: the spread of the log weights, never resampled, after the same
-  // drive. Measured: 3.16 on every beam, 2.84 thinned, 2.09 thinned without the correction (the
-  // draws differ with the beams, so the spreads differ by more than the correction alone).
+  // drive. Measured (the alignment on every beam): 3.16 on every beam, 3.00 thinned, 2.07 thinned
+  // without the correction (the draws differ with the beams, so the spreads differ by more than
+  // the correction alone).
   const auto log_spread = [](double spacing) {
     FilterRig rig(16, [&](core::RbpfParams& p) {
       p.resample_threshold = 0.0;
