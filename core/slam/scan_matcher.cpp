@@ -697,7 +697,7 @@ void ScanMatcher::evaluate_cached(const SlamMap& map, std::span<const Pose2> pos
   for (std::size_t j = 0; j < poses.size(); j += kLanes) {
     const std::size_t n = std::min(kLanes, poses.size() - j);
     bool done = false;
-    if (!windows_.empty()) {
+    if (!windows_.empty() && n >= kMinLaneBatch) {
       switch (terms) {
         case MatchTerms::kScore: done = score_lanes<MatchTerms::kScore>(map, &poses[j], n, stride, &out[j]); break;
         case MatchTerms::kLikelihood:
@@ -707,7 +707,7 @@ void ScanMatcher::evaluate_cached(const SlamMap& map, std::span<const Pose2> pos
       }
     }
     if (done) continue;
-    // No cache, or a pose that sees nothing: one at a time.
+    // No cache, a short tail, or a pose that sees nothing: one at a time (the same results).
     for (std::size_t l = 0; l < n; ++l) out[j + l] = evaluate_cached(map, poses[j + l], stride, terms);
   }
 }

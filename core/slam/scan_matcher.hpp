@@ -156,6 +156,9 @@ class ScanMatcher {
 
   // Poses the batched evaluate_cached() scores side by side.
   static constexpr std::size_t kLanes = 4;
+  // A batch's last poses, when at most this many are left, go one at a time: a lane pass costs
+  // about as much with one or two poses as with four (the climb's five moves are four and one).
+  static constexpr std::size_t kMinLaneBatch = 3;
 
   explicit ScanMatcher(const ScanMatcherParams& p = {}) { set_params(p); }
   void set_params(const ScanMatcherParams& p);
