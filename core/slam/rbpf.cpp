@@ -27,7 +27,8 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   if (!(p.plausible_sigmas >= 0.0 && p.plausible_sigmas <= 1e6) || !(p.plausible_floor >= 0.0 && p.plausible_floor <= 1e6)) {
     return Status::kInvalidArgument;
   }
-  if (!(p.follower_heading_search <= 10.0) || !(p.follower_retry_fit >= 0.0 && p.follower_retry_fit <= 10.0)) {
+  if (!(p.follower_heading_search >= 0.0 && p.follower_heading_search <= 10.0) ||
+      !(p.follower_retry_fit >= 0.0 && p.follower_retry_fit <= 10.0) || p.heading_guide > RbpfParams::HeadingGuide::kBest) {
     return Status::kInvalidArgument;
   }
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
@@ -105,6 +106,7 @@ UpdateResult Rbpf::begin_update(const hal::LaserScan& scan, const Pose2& odometr
       current_[i].log_weight = 0.0;
       current_[i].leaf = root;
       twin_[i] = 0;
+      lineage_[i] = 0;
     }
     normalize();
     started_ = true;
@@ -132,22 +134,14 @@ UpdateResult Rbpf::begin_update(const hal::LaserScan& scan, const Pose2& odometr
     ++stats_.rejected_inputs;
     return UpdateResult::kRejected;
   }
-  // Guided (follower_heading_search): the best particle's match first, in full; the headings it
-  // found guide the others. Its copies come right after it and share its proposal.
-  const bool follow = params_.follower_heading_search >= 0.0;
+  // HeadingGuide::kBest: the best particle's match first, in full; the headings it found guide
+  // the others. Its copies come right after it and share its proposal.
+  const bool follow = params_.heading_guide == RbpfParams::HeadingGuide::kBest;
   const std::size_t lead = twin_[best_particle()];
   if (follow) compute_proposal(current_[lead], u, 0.0, search, true, proposals_[lead]);
   const bool led = follow && !proposals_[lead].failed;
-  // The headings the lead's search found worth climbing, as turns from the odometry's (0
-  // included), and the one its match settled on.
-  double turn_low = 0.0, turn_high = 0.0;
-  if (led) {
-    const double settled =
-        normalize_angle(proposals_[lead].mode.theta - OdometryMotionModel::apply(current_[lead].pose, u).theta);
-    turn_low = std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low());
-    turn_high = std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high());
-  }
-  pending_ = {true, u, search, follow, led, lead, turn_low, turn_high, odometry, stamp, false, 0};
+  const HeadingSpan lead_span = led ? span_of(current_[lead], u, proposals_[lead]) : HeadingSpan{};
+  pending_ = {true, u, search, follow, led, lead, lead_span, odometry, stamp, false, 0};
   return UpdateResult::kPending;
 }
 
@@ -167,6 +161,7 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
   }
   const OdometryDelta& u = q.u;
   const std::size_t end = max_particles == 0 || max_particles >= n - q.next ? n : q.next + max_particles;
+  const bool by_lineage = params_.heading_guide == RbpfParams::HeadingGuide::kLineage;
   for (std::size_t i = q.next; i < end; ++i) {
     Particle& p = current_[i];
     if (twin_[i] < i) {
@@ -174,9 +169,15 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
     } else if (q.follow && i == q.lead) {
       // matched in begin_update()
     } else if (q.led) {
-      follow_proposal(p, u, q.search, q.turn_low, q.turn_high, proposals_[q.lead].fit, proposals_[i]);
-    } else {  // unguided, or the lead's match failed
-      compute_proposal(p, u, 0.0, q.search, false, proposals_[i]);
+      follow_proposal(p, u, q.search, q.lead_span, proposals_[q.lead].fit, proposals_[i]);
+    } else if (by_lineage && lineage_[i] != i && !proposals_[lineage_[i]].failed) {
+      // The lineage's guide comes first in it, so it was matched before (in this call or an
+      // earlier one of the update).
+      follow_proposal(p, u, q.search, lineage_spans_[lineage_[i]], proposals_[lineage_[i]].fit, proposals_[i]);
+    } else {  // unguided, a lineage's guide, or the guide's match failed
+      const bool guide = by_lineage && lineage_[i] == i;
+      compute_proposal(p, u, 0.0, q.search, guide, proposals_[i]);
+      if (guide && !proposals_[i].failed) lineage_spans_[i] = span_of(p, u, proposals_[i]);
     }
     new_poses_[i] = draw(p, proposals_[i], u, gains_[i]);
   }
@@ -289,14 +290,21 @@ void Rbpf::log_gated(const Pose2& moved, hal::TimeUs stamp) {
                             static_cast<float>(moved.theta), static_cast<std::uint32_t>(stats_.updates)};
 }
 
-void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, double turn_low, double turn_high,
-                           double lead_fit, Proposal& out) {
-  // The turns from turn_low to turn_high and follower_heading_search beyond: a particle that
-  // disagrees with the lead by a few degrees still finds its own heading.
-  compute_proposal(p, u, 0.5 * (turn_low + turn_high), params_.follower_heading_search + 0.5 * (turn_high - turn_low),
-                   true, out);
-  if (!out.failed && out.fit >= params_.follower_retry_fit * lead_fit) return;
-  // The scan fits this particle's map clearly worse than the lead's: its heading may lie
+Rbpf::HeadingSpan Rbpf::span_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const {
+  const double settled = normalize_angle(q.mode.theta - OdometryMotionModel::apply(guide.pose, u).theta);
+  return {std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low()),
+          std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high())};
+}
+
+void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, const HeadingSpan& guide_span,
+                           double guide_fit, Proposal& out) {
+  ++stats_.guided_proposals;
+  // The turns from guide_span.low to guide_span.high and follower_heading_search beyond: a
+  // particle that disagrees with its guide by a few degrees still finds its own heading.
+  compute_proposal(p, u, 0.5 * (guide_span.low + guide_span.high),
+                   params_.follower_heading_search + 0.5 * (guide_span.high - guide_span.low), true, out);
+  if (!out.failed && out.fit >= params_.follower_retry_fit * guide_fit) return;
+  // The scan fits this particle's map clearly worse than the guide's: its heading may lie
   // outside the narrow search. The full search from the odometry, and the better fit of the two.
   ++stats_.follower_retries;
   Proposal full;
@@ -469,6 +477,7 @@ void Rbpf::resample() {
   }
   // Copies of one particle are alike until the next update changes them (twin_).
   for (std::size_t i = 0; i < n; ++i) twin_[i] = (i > 0 && selected_[i] == selected_[i - 1]) ? twin_[i - 1] : i;
+  lineage_ = twin_;
   for (std::size_t i = 0; i < n; ++i) {
     current_[i].map.clear();
     trajectories_.release(current_[i].leaf);

@@ -54,22 +54,27 @@ struct RbpfParams {
   // featureless corridors (FHW); docs/benchmarks/slam.md.
   double max_rotation_search = 0.35;       // rad (3 sigma of Intel's raw odometry per update, about)
   double max_turn_rotation_search = 0.8;   // rad
-  // Guided heading search (off by default; --guided-heading). The robot turned by one amount
-  // since the last update, whatever the particle, and what the odometry got wrong of it the
-  // scan tells every particle alike. Guided, each update matches the best particle first, with
-  // the full heading search (a sixth of an update's time when every particle runs it), and
-  // every other particle searches only the headings from its odometry's to those the best
-  // one's search found worth climbing and settled on, and follower_heading_search beyond.
-  // Where the scan then fits a particle's map with less than follower_retry_fit of the
-  // wide-kernel score it fits the best one's, or its match fails, the particle searches in
-  // full as well and keeps the better fit. Measured (docs/benchmarks/slam.md, "Guided heading
-  // search"): 10 % less time, as accurate or better on Intel, ACES and the simulator, but the
-  // shared heading costs the filter heading hypotheses: MIT Killian at 30 particles lost its
-  // loops worse (4.8 m against 1.7 m over eight seeds), FHW had a 1.7 m seed, and exploring
-  // with SLAM left more runs below 98 %. So it stays off until particle diversity is kept by
-  // other means (thesis ch. 8, the roadmap). Negative: off.
-  static constexpr double kGuidedHeadingSearch = 0.0525;  // rad, three search steps
-  double follower_heading_search = -1.0;
+  // Which heading search guides the others'. The robot turned by one amount since the last
+  // update, whatever the particle, and what the odometry got wrong of it the scan tells every
+  // particle alike. A guided particle searches only the headings from its odometry's to those
+  // its guide's search found worth climbing and settled on, and follower_heading_search beyond
+  // (follow_proposal()); where the scan then fits its map with less than follower_retry_fit of
+  // the wide-kernel score it fits the guide's, or its match fails, it searches in full as well
+  // and keeps the better fit.
+  //  - kLineage (the default): each lineage, the copies one particle left at the last
+  //    resampling, is guided by its first member, which searches in full. The lineages keep
+  //    their own heading hypotheses, and within one a particle no longer climbs a wrong peak
+  //    its relatives did not find. Measured (docs/benchmarks/slam.md, "Each lineage's heading
+  //    search guides the lineage"): 5 % less time, and the perturbed ACES and FHW closer to the
+  //    reference over 48 seeds (0.276 m against 0.322, 0.230 against 0.247); Intel, MIT
+  //    Killian, the simulator and exploring with SLAM within the seeds' spread.
+  //  - kBest (--heading-guide best): the best particle guides every other. 10 % less time, but
+  //    one shared heading costs the filter its hypotheses: MIT Killian at 30 particles lost its
+  //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search").
+  //  - kNone: every particle searches in full (the default until the eighteenth session).
+  enum class HeadingGuide : std::uint8_t { kNone, kLineage, kBest };
+  HeadingGuide heading_guide = HeadingGuide::kLineage;
+  double follower_heading_search = 0.0525;  // rad, three search steps
   double follower_retry_fit = 0.95;
   // A scan the gating skips is matched against the best particle's map (one particle, the
   // heading search included): the matched pose goes into the gated log instead of the odometry's,
@@ -143,6 +148,7 @@ struct RbpfStats {
   std::uint64_t match_failures = 0;   // particle-updates that fell back to the motion model
   std::uint64_t gated_matches = 0;    // gated scans whose match fixed the pose (match_gated_scans)
   std::uint64_t implausible_matches = 0;  // matches beyond the odometry's error bound (plausible_sigmas)
+  std::uint64_t guided_proposals = 0;     // proposals whose heading search another's guided
   std::uint64_t follower_retries = 0;     // guided matches done again with the full heading search
   std::uint64_t evaluations = 0;      // scan-likelihood evaluations
   std::uint64_t unlogged_scans = 0;   // gated scans beyond the gated log's capacity
@@ -178,6 +184,9 @@ class Rbpf {
   std::size_t best_particle() const;
   const SlamMap& map(std::size_t particle) const { return current_[particle].map; }
   const Pose2& pose(std::size_t particle) const { return current_[particle].pose; }
+  // The first of the particle's lineage: the copies of one particle at the last resampling (or
+  // at the first scan), which HeadingGuide::kLineage lets it guide.
+  std::size_t lineage(std::size_t particle) const { return lineage_[particle]; }
   NodeHandle leaf(std::size_t particle) const { return current_[particle].leaf; }
   const TrajectoryPool& trajectories() const { return trajectories_; }
   const ScanMatcher& matcher() const { return matcher_; }
@@ -209,10 +218,17 @@ class Rbpf {
   // The matcher starts from the odometry's prediction turned by `turn` (rad) and searches
   // headings within `search` of that; `fit`: also score the mode for Proposal::fit.
   void compute_proposal(Particle& p, const OdometryDelta& u, double turn, double search, bool fit, Proposal& out);
-  // A particle's proposal guided by the lead's heading corrections from turn_low to turn_high
-  // (see follower_heading_search), with the full search as the fallback.
-  void follow_proposal(Particle& p, const OdometryDelta& u, double search, double turn_low, double turn_high,
-                       double lead_fit, Proposal& out);
+  // The heading corrections a guide's match found worth climbing (the turns from its odometry's
+  // heading, 0 included) and settled on: the least and the greatest.
+  struct HeadingSpan {
+    double low = 0.0, high = 0.0;
+  };
+  // The span of the match compute_proposal() just made for `guide`.
+  HeadingSpan span_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const;
+  // A particle's proposal guided by its guide's heading corrections (see heading_guide), with
+  // the full search as the fallback.
+  void follow_proposal(Particle& p, const OdometryDelta& u, double search, const HeadingSpan& guide_span,
+                       double guide_fit, Proposal& out);
   // The heading search range for a scan at `odometry` (see max_rotation_search).
   double heading_search(const Pose2& odometry) const;
   // The motion since the last update as the filter believes it: up to the last gated scan whose
@@ -259,6 +275,11 @@ class Rbpf {
   // proposal; only the draw from it differs. twin_[i] = i otherwise.
   std::array<std::size_t, config::kMaxParticles> twin_{};
   std::array<Proposal, config::kMaxParticles> proposals_{};
+  // lineage_[i]: the first of the particles that were copies of one particle at the last
+  // resampling (or at the first scan), particle i among them; the lineage's guide
+  // (HeadingGuide::kLineage). lineage_spans_[j]: guide j's span in this update.
+  std::array<std::size_t, config::kMaxParticles> lineage_{};
+  std::array<HeadingSpan, config::kMaxParticles> lineage_spans_{};
   // compute_proposal() scratch: the sample poses and their evaluations (scored in one batch).
   std::array<Pose2, config::kMaxProposalSamples> samples_{};
   std::array<MatchResult, config::kMaxProposalSamples> sample_matches_{};
@@ -280,9 +301,9 @@ class Rbpf {
     bool active = false;
     OdometryDelta u{};
     double search = 0.0;
-    bool follow = false, led = false;
+    bool follow = false, led = false;  // HeadingGuide::kBest; its lead's match succeeded
     std::size_t lead = 0;
-    double turn_low = 0.0, turn_high = 0.0;
+    HeadingSpan lead_span{};
     Pose2 odometry{};
     hal::TimeUs stamp = 0;
     bool integrating = false;  // the proposals are drawn and weighed; the maps take the scan

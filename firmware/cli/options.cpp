@@ -203,6 +203,9 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
   } else if (name == "measure") {
     if (value != "continuous" && value != "viewpoints") return bad("expected continuous or viewpoints");
     o.measure = value;
+  } else if (name == "heading-guide") {
+    if (value != "none" && value != "lineage" && value != "best") return bad("expected none, lineage or best");
+    o.heading_guide = value;
   } else if (name == "explore-pose") {
     if (value != "slam" && value != "truth") return bad("expected slam or truth");
     o.explore_pose = value;
@@ -226,7 +229,7 @@ std::string apply_switch(Options& o, const std::string& name) {
   if (name == "help") o.help = true;
   if (name == "realtime") o.realtime = true;
   if (name == "no-progress") o.progress = false;
-  if (name == "guided-heading") o.guided_heading = true;
+  if (name == "guided-heading") o.heading_guide = "best";
   return "";
 }
 
@@ -387,8 +390,11 @@ Run:
                            SLAM: the odometry's error that a particle whose scan match failed
                            samples (m/m, m/rad, rad/m, rad/rad; default 0.071,0.045,0.045,0.112,
                            Intel's raw odometry; the search keeps GMapping's 0.1,0.2,0.1,0.2)
-  --guided-heading         SLAM: the best particle's heading search guides the others' (10 % less
-                           time; loses heading hypotheses on long loops: docs/benchmarks/slam.md)
+  --heading-guide none|lineage|best
+                           SLAM: whose heading search guides a particle's: the first of its
+                           lineage since the last resampling (default), the best particle's
+                           (--guided-heading is the same as best; loses heading hypotheses on long
+                           loops), or none (every particle searches in full): docs/benchmarks/slam.md
   --slam-particles-per-cycle N
                            SLAM: the proposals of N particles, then N maps, per control cycle,
                            an update spanning several cycles so the control task keeps its deadline

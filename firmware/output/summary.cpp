@@ -44,6 +44,7 @@ void write_slam(JsonWriter& j, const core::Rbpf& slam) {
       .value("match_failures", s.match_failures)
       .value("gated_matches", s.gated_matches)
       .value("implausible_matches", s.implausible_matches)
+      .value("guided_proposals", s.guided_proposals)
       .value("follower_retries", s.follower_retries)
       .value("likelihood_evaluations", s.evaluations)
       .value("second_heading_starts", slam.matcher().second_starts())

@@ -17,7 +17,8 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   p.observation_gain = o.observation_gain;
   p.matcher.min_endpoint_spacing = o.match_spacing;
   p.plausible_sigmas = o.match_bound;
-  if (o.guided_heading) p.follower_heading_search = core::RbpfParams::kGuidedHeadingSearch;
+  using Guide = core::RbpfParams::HeadingGuide;
+  p.heading_guide = o.heading_guide == "none" ? Guide::kNone : o.heading_guide == "best" ? Guide::kBest : Guide::kLineage;
   if (o.fallback_noise) {
     const std::array<double, 4>& f = *o.fallback_noise;
     p.fallback_motion.srr = f[0];

@@ -33,10 +33,10 @@ struct FilterRig {
 
   explicit FilterRig(std::size_t particles, std::size_t pool = 4096, double resample_threshold = 0.5,
                      bool match_gated = true, double observation_gain = 3.0,
-                     double follower_heading_search = core::RbpfParams{}.follower_heading_search,
+                     core::RbpfParams::HeadingGuide heading_guide = core::RbpfParams{}.heading_guide,
                      double follower_retry_fit = core::RbpfParams{}.follower_retry_fit)
       : FilterRig(particles, [&](core::RbpfParams& p) {
-          p.follower_heading_search = follower_heading_search;
+          p.heading_guide = heading_guide;
           p.follower_retry_fit = follower_retry_fit;
           p.match_gated_scans = match_gated;
           p.observation_gain = observation_gain;
@@ -143,6 +143,8 @@ TEST_CASE("rbpf: absurd alignment, guidance and motion-model parameters are refu
   };
   CHECK(refused_filter([&](core::RbpfParams& p) { p.follower_heading_search = nan; }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_heading_search = 100.0; }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.follower_heading_search = -1.0; }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.heading_guide = static_cast<core::RbpfParams::HeadingGuide>(7); }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_retry_fit = -1.0; }));
   CHECK(refused_filter([&](core::RbpfParams& p) { p.follower_retry_fit = nan; }));
   CHECK(refused_filter([&](core::RbpfParams& p) { p.motion.srr = nan; }));
@@ -320,40 +322,80 @@ TEST_CASE("rbpf: a gated scan is matched, its heading error does not reach the l
   }
 }
 
-TEST_CASE("rbpf: the best particle's heading correction guides the others' search", "[rbpf]") {
+TEST_CASE("rbpf: a guide's heading correction guides the others' search", "[rbpf]") {
   // Turning 0.9 rad, the odometry reports 0.25 rad less: inside the full heading search (0.39
-  // rad after that turn), far outside three steps around the odometry's heading. Guided, every
-  // particle still lands on the true heading, for fewer evaluations than every particle
-  // searching in full; with a retry threshold no fit reaches, every guided particle is matched
-  // again in full.
-  const auto run = [](double follower_search, double retry_fit, std::uint64_t& evaluations, std::uint64_t& retries) {
-    FilterRig rig(12, 4096, 0.0, true, 3.0, follower_search, retry_fit);
+  // rad after that turn), far outside three steps around the odometry's heading. Guided by the
+  // best particle, or by the first of the one lineage there is (no resampling since the first
+  // scan), every particle still lands on the true heading, for fewer evaluations than every
+  // particle searching in full; with a retry threshold no fit reaches, every guided particle is
+  // matched again in full.
+  using Guide = core::RbpfParams::HeadingGuide;
+  struct Counts {
+    std::uint64_t evaluations = 0, guided = 0, retries = 0;
+  };
+  const auto run = [](Guide guide, double retry_fit) {
+    FilterRig rig(12, 4096, 0.0, true, 3.0, guide, retry_fit);
     for (int i = 0; i < 8; ++i) rig.step(i);
     const core::Pose2 last_odom{0.95 * 0.6 * 7, 0.0, 0.02 * 7};
     const core::Pose2 last_truth{2.0 + 0.6 * 7, 7.5 + 0.1 * std::sin(7), 0.02 * 7};
     const core::Pose2 truth = core::compose(last_truth, core::Pose2{0.6, 0.0, 0.90});
     const core::Pose2 odom = core::compose(last_odom, core::Pose2{0.6, 0.0, 0.65});
-    const std::uint64_t before = rig.filter->stats().evaluations;
-    const std::uint64_t retries_before = rig.filter->stats().follower_retries;
+    const core::RbpfStats before = rig.filter->stats();
     REQUIRE(rig.filter->update(rig.scan_at(truth, 8'000'000), odom, 8'000'000) == core::UpdateResult::kUpdated);
-    evaluations = rig.filter->stats().evaluations - before;
-    retries = rig.filter->stats().follower_retries - retries_before;
-    REQUIRE(rig.filter->stats().resamplings == 0);  // twelve different maps: twelve matches
+    const core::RbpfStats& after = rig.filter->stats();
+    REQUIRE(after.resamplings == 0);  // twelve different maps: twelve matches
     for (std::size_t p = 0; p < 12; ++p) {
       INFO("particle " << p << " heading " << rig.filter->pose(p).theta << ", truth " << truth.theta);
       CHECK(std::abs(core::normalize_angle(rig.filter->pose(p).theta - truth.theta)) < 0.03);
     }
+    return Counts{after.evaluations - before.evaluations, after.guided_proposals - before.guided_proposals,
+                  after.follower_retries - before.follower_retries};
   };
-  std::uint64_t full = 0, guided = 0, always = 0, none = 0, guided_retries = 0, always_retries = 0;
-  run(-1.0, 0.95, full, none);
-  run(core::RbpfParams::kGuidedHeadingSearch, core::RbpfParams{}.follower_retry_fit, guided, guided_retries);
-  run(core::RbpfParams::kGuidedHeadingSearch, 2.0, always, always_retries);
-  INFO("evaluations: full " << full << ", guided " << guided << ", always retried " << always);
-  CHECK(none == 0);
-  CHECK(guided_retries == 0);
-  CHECK(guided < full);
-  CHECK(always_retries == 11);
-  CHECK(always > full);
+  const double retry = core::RbpfParams{}.follower_retry_fit;
+  const Counts full = run(Guide::kNone, retry);
+  const Counts best = run(Guide::kBest, retry);
+  const Counts lineage = run(Guide::kLineage, retry);
+  const Counts always = run(Guide::kBest, 2.0);
+  INFO("evaluations: full " << full.evaluations << ", best " << best.evaluations << ", lineage " << lineage.evaluations
+                            << ", always retried " << always.evaluations);
+  CHECK(full.guided == 0);
+  CHECK(best.guided == 11);
+  CHECK(lineage.guided == 11);
+  CHECK(best.retries == 0);
+  CHECK(lineage.retries == 0);
+  CHECK(best.evaluations < full.evaluations);
+  CHECK(lineage.evaluations < full.evaluations);
+  CHECK(always.retries == 11);
+  CHECK(always.evaluations > full.evaluations);
+}
+
+TEST_CASE("rbpf: a lineage is the copies of one particle at the last resampling", "[rbpf]") {
+  // Resampling at every update (threshold above 1): right after an update every lineage is a
+  // run of copies of one survivor, at its pose, and the next update matches each lineage once
+  // (copies share their first's proposal), so nothing is guided.
+  FilterRig rig(12, 4096, 2.0);
+  std::size_t most_lineages = 0;
+  for (int i = 0; i < 8; ++i) {
+    rig.step(i);
+    std::size_t lineages = 0;
+    for (std::size_t p = 0; p < 12; ++p) {
+      const std::size_t first = rig.filter->lineage(p);
+      INFO("update " << i << " particle " << p << " lineage " << first);
+      REQUIRE(first <= p);
+      CHECK(rig.filter->lineage(first) == first);
+      CHECK((p == 0 || first == p || first == rig.filter->lineage(p - 1)));  // contiguous
+      CHECK(rig.filter->pose(p).x == rig.filter->pose(first).x);
+      CHECK(rig.filter->pose(p).theta == rig.filter->pose(first).theta);
+      if (first == p) {
+        ++lineages;
+        if (p > 0) CHECK(rig.filter->pose(p).x != rig.filter->pose(p - 1).x);  // another survivor's draw
+      }
+    }
+    most_lineages = std::max(most_lineages, lineages);
+  }
+  CHECK(most_lineages > 1);
+  CHECK(rig.filter->stats().resamplings >= 7);
+  CHECK(rig.filter->stats().guided_proposals == 0);
 }
 
 TEST_CASE("rbpf: in a featureless corridor a match against the odometry's bound falls back to the odometry", "[rbpf]") {
@@ -442,10 +484,11 @@ TEST_CASE("rbpf: gated scans beyond the gated log's capacity are counted, update
 }
 
 TEST_CASE("rbpf: same inputs and seed give bit-identical poses, updates allocate nothing", "[rbpf][alloc]") {
-  // The default, and the guided heading search (--guided-heading).
-  for (const double follower_search : {core::RbpfParams{}.follower_heading_search, core::RbpfParams::kGuidedHeadingSearch}) {
-    INFO("follower_heading_search " << follower_search);
-    FilterRig a(10, 4096, 0.5, true, 3.0, follower_search), b(10, 4096, 0.5, true, 3.0, follower_search);
+  // Every heading guide (the default is the lineage's).
+  using Guide = core::RbpfParams::HeadingGuide;
+  for (const Guide guide : {Guide::kLineage, Guide::kBest, Guide::kNone}) {
+    INFO("heading guide " << static_cast<int>(guide));
+    FilterRig a(10, 4096, 0.5, true, 3.0, guide), b(10, 4096, 0.5, true, 3.0, guide);
     a.step(0);
     b.step(0);
     const alloc_counter::Scope scope;
@@ -463,11 +506,13 @@ TEST_CASE("rbpf: same inputs and seed give bit-identical poses, updates allocate
 }
 
 TEST_CASE("rbpf: an update spread over calls is bit-identical to one call and refuses a new scan meanwhile", "[rbpf]") {
-  // The default and the guided search (whose lead matches in begin_update()); 3 particles per
-  // call leaves a remainder of one at 10 particles.
-  for (const double follower_search : {core::RbpfParams{}.follower_heading_search, core::RbpfParams::kGuidedHeadingSearch}) {
-    INFO("follower_heading_search " << follower_search);
-    FilterRig whole(10, 4096, 0.5, true, 3.0, follower_search), split(10, 4096, 0.5, true, 3.0, follower_search);
+  // Every heading guide: the lineages' (whose guides may be matched in an earlier call than
+  // the particles they guide), the best particle's (matched in begin_update()) and none; 3
+  // particles per call leaves a remainder of one at 10 particles.
+  using Guide = core::RbpfParams::HeadingGuide;
+  for (const Guide guide : {Guide::kLineage, Guide::kBest, Guide::kNone}) {
+    INFO("heading guide " << static_cast<int>(guide));
+    FilterRig whole(10, 4096, 0.5, true, 3.0, guide), split(10, 4096, 0.5, true, 3.0, guide);
     std::uint64_t pending_steps = 0;
     hal::LaserScan last{};
     for (int i = 0; i < 12; ++i) {
@@ -583,9 +628,11 @@ TEST_CASE("rbpf: with endpoint thinning each kept beam weighs for the beams it s
   // as sharp as on every beam: the spread of the log weights, never resampled, after the same
   // drive. Measured (the alignment on every beam): 3.16 on every beam, 3.00 thinned, 2.07 thinned
   // without the correction (the draws differ with the beams, so the spreads differ by more than
-  // the correction alone).
+  // the correction alone). Every particle searches its headings in full: never resampled, they
+  // are one lineage, whose guide would pull their headings together and narrow the spread.
   const auto log_spread = [](double spacing) {
     FilterRig rig(16, [&](core::RbpfParams& p) {
+      p.heading_guide = core::RbpfParams::HeadingGuide::kNone;
       p.resample_threshold = 0.0;
       p.matcher.min_endpoint_spacing = spacing;
     });

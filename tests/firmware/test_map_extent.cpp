@@ -117,5 +117,13 @@ TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
   CHECK(p.matcher.min_endpoint_spacing == core_default.matcher.min_endpoint_spacing);
   CHECK(p.observation_gain == core_default.observation_gain);
   CHECK(p.plausible_sigmas == core_default.plausible_sigmas);
+  CHECK(p.heading_guide == core_default.heading_guide);
   CHECK(p.follower_heading_search == core_default.follower_heading_search);
+  // --heading-guide's words reach the core as its modes.
+  using Guide = core::RbpfParams::HeadingGuide;
+  for (const auto& [word, guide] : {std::pair{"none", Guide::kNone}, std::pair{"lineage", Guide::kLineage}, std::pair{"best", Guide::kBest}}) {
+    firmware::Options o;
+    o.heading_guide = word;
+    CHECK(firmware::slam_params(o, {}, 30.0).heading_guide == guide);
+  }
 }
