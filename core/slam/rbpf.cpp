@@ -138,10 +138,10 @@ UpdateResult Rbpf::begin_update(const hal::LaserScan& scan, const Pose2& odometr
   // the others. Its copies come right after it and share its proposal.
   const bool follow = params_.heading_guide == RbpfParams::HeadingGuide::kBest;
   const std::size_t lead = twin_[best_particle()];
-  if (follow) compute_proposal(current_[lead], u, 0.0, search, true, proposals_[lead]);
+  if (follow) compute_proposal(current_[lead], u, Pose2{}, search, true, proposals_[lead]);
   const bool led = follow && !proposals_[lead].failed;
-  const HeadingSpan lead_span = led ? span_of(current_[lead], u, proposals_[lead]) : HeadingSpan{};
-  pending_ = {true, u, search, follow, led, lead, lead_span, odometry, stamp, false, 0};
+  const Guidance lead_guidance = led ? guidance_of(current_[lead], u, proposals_[lead]) : Guidance{};
+  pending_ = {true, u, search, follow, led, lead, lead_guidance, odometry, stamp, false, 0};
   return UpdateResult::kPending;
 }
 
@@ -169,15 +169,15 @@ UpdateResult Rbpf::continue_update(const hal::LaserScan& scan, std::size_t max_p
     } else if (q.follow && i == q.lead) {
       // matched in begin_update()
     } else if (q.led) {
-      follow_proposal(p, u, q.search, q.lead_span, proposals_[q.lead].fit, proposals_[i]);
+      follow_proposal(p, u, q.search, q.lead_guidance, proposals_[q.lead].fit, proposals_[i]);
     } else if (by_lineage && lineage_[i] != i && !proposals_[lineage_[i]].failed) {
       // The lineage's guide comes first in it, so it was matched before (in this call or an
       // earlier one of the update).
-      follow_proposal(p, u, q.search, lineage_spans_[lineage_[i]], proposals_[lineage_[i]].fit, proposals_[i]);
+      follow_proposal(p, u, q.search, lineage_guidance_[lineage_[i]], proposals_[lineage_[i]].fit, proposals_[i]);
     } else {  // unguided, a lineage's guide, or the guide's match failed
       const bool guide = by_lineage && lineage_[i] == i;
-      compute_proposal(p, u, 0.0, q.search, guide, proposals_[i]);
-      if (guide && !proposals_[i].failed) lineage_spans_[i] = span_of(p, u, proposals_[i]);
+      compute_proposal(p, u, Pose2{}, q.search, guide, proposals_[i]);
+      if (guide && !proposals_[i].failed) lineage_guidance_[i] = guidance_of(p, u, proposals_[i]);
     }
     new_poses_[i] = draw(p, proposals_[i], u, gains_[i]);
   }
@@ -290,32 +290,43 @@ void Rbpf::log_gated(const Pose2& moved, hal::TimeUs stamp) {
                             static_cast<float>(moved.theta), static_cast<std::uint32_t>(stats_.updates)};
 }
 
-Rbpf::HeadingSpan Rbpf::span_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const {
-  const double settled = normalize_angle(q.mode.theta - OdometryMotionModel::apply(guide.pose, u).theta);
+Rbpf::Guidance Rbpf::guidance_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const {
+  const Pose2 predicted = OdometryMotionModel::apply(guide.pose, u);
+  const double settled = normalize_angle(q.mode.theta - predicted.theta);
+  const Pose2 moved = relative(predicted, q.mode);
   return {std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low()),
-          std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high())};
+          std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high()), moved.x, moved.y};
 }
 
-void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, const HeadingSpan& guide_span,
+void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, const Guidance& guidance,
                            double guide_fit, Proposal& out) {
   ++stats_.guided_proposals;
-  // The turns from guide_span.low to guide_span.high and follower_heading_search beyond: a
-  // particle that disagrees with its guide by a few degrees still finds its own heading.
-  compute_proposal(p, u, 0.5 * (guide_span.low + guide_span.high),
-                   params_.follower_heading_search + 0.5 * (guide_span.high - guide_span.low), true, out);
+  // The motion since the last update is every particle's, and so is what the odometry got wrong
+  // of it: the guide's shift is the best start a follower has (measured: 8 % less time, as
+  // accurate; docs/benchmarks/slam.md). Then the turns from guidance.low to guidance.high and
+  // follower_heading_search beyond: a particle that disagrees with its guide by a few degrees
+  // still finds its own heading.
+  const Pose2 correction{guidance.shift_x, guidance.shift_y, 0.5 * (guidance.low + guidance.high)};
+  compute_proposal(p, u, correction, params_.follower_heading_search + 0.5 * (guidance.high - guidance.low), true, out);
   if (!out.failed && out.fit >= params_.follower_retry_fit * guide_fit) return;
   // The scan fits this particle's map clearly worse than the guide's: its heading may lie
   // outside the narrow search. The full search from the odometry, and the better fit of the two.
   ++stats_.follower_retries;
   Proposal full;
-  compute_proposal(p, u, 0.0, search, true, full);
+  compute_proposal(p, u, Pose2{}, search, true, full);
   if (!full.failed && (out.failed || full.fit > out.fit)) out = full;
 }
 
-void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, double turn, double search, bool fit,
+void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& correction, double search, bool fit,
                             Proposal& out) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   Pose2 start = predicted;
+  if (correction.x != 0.0 || correction.y != 0.0) {
+    const double c = std::cos(predicted.theta), s = std::sin(predicted.theta);
+    start.x += c * correction.x - s * correction.y;
+    start.y += s * correction.x + c * correction.y;
+  }
+  const double turn = correction.theta;
   // Only a real turn renormalises: normalize_angle adds pi, which drops the low bits of a
   // heading near 0 (1e-10 comes back as 1.00000008e-10), and the unguided start must stay the
   // prediction to the bit.

@@ -56,18 +56,21 @@ struct RbpfParams {
   double max_turn_rotation_search = 0.8;   // rad
   // Which heading search guides the others'. The robot turned by one amount since the last
   // update, whatever the particle, and what the odometry got wrong of it the scan tells every
-  // particle alike. A guided particle searches only the headings from its odometry's to those
-  // its guide's search found worth climbing and settled on, and follower_heading_search beyond
-  // (follow_proposal()); where the scan then fits its map with less than follower_retry_fit of
+  // particle alike. A guided particle starts from its odometry's prediction moved as far as its
+  // guide's match moved the guide's (in the prediction's frame), and searches only the headings
+  // from its odometry's to those its guide's search found worth climbing and settled on, and
+  // follower_heading_search beyond (follow_proposal()); where the scan then fits its map with
+  // less than follower_retry_fit of
   // the wide-kernel score it fits the guide's, or its match fails, it searches in full as well
   // and keeps the better fit.
   //  - kLineage (the default): each lineage, the copies one particle left at the last
   //    resampling, is guided by its first member, which searches in full. The lineages keep
   //    their own heading hypotheses, and within one a particle no longer climbs a wrong peak
-  //    its relatives did not find. Measured (docs/benchmarks/slam.md, "Each lineage's heading
-  //    search guides the lineage"): 5 % less time, and the perturbed ACES and FHW closer to the
-  //    reference over 48 seeds (0.276 m against 0.322, 0.230 against 0.247); Intel, MIT
-  //    Killian, the simulator and exploring with SLAM within the seeds' spread.
+  //    its relatives did not find. Measured against kNone (docs/benchmarks/slam.md, "Each
+  //    lineage's heading search guides the lineage"): 11 % less time; the perturbed ACES and
+  //    FHW closer to the reference over 48 seeds (0.289 m against 0.322, 0.230 against 0.247),
+  //    MIT Killian over 32 (1.16 m against 1.53), the simulator's tours (0.120 m against
+  //    0.162) and exploring with SLAM (98.32 % against 98.16 over 36 runs); Intel the same.
   //  - kBest (--heading-guide best): the best particle guides every other. 10 % less time, but
   //    one shared heading costs the filter its hypotheses: MIT Killian at 30 particles lost its
   //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search").
@@ -215,19 +218,23 @@ class Rbpf {
     double gain = 0.0;
     double fit = 0.0;  // the wide kernel's score of the mode on every beam (when asked for)
   };
-  // The matcher starts from the odometry's prediction turned by `turn` (rad) and searches
-  // headings within `search` of that; `fit`: also score the mode for Proposal::fit.
-  void compute_proposal(Particle& p, const OdometryDelta& u, double turn, double search, bool fit, Proposal& out);
-  // The heading corrections a guide's match found worth climbing (the turns from its odometry's
-  // heading, 0 included) and settled on: the least and the greatest.
-  struct HeadingSpan {
+  // The matcher starts from the odometry's prediction moved by `correction` (x ahead and y to
+  // the left in the prediction's frame, m; theta a turn, rad) and searches headings within
+  // `search` of that; `fit`: also score the mode for Proposal::fit.
+  void compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& correction, double search, bool fit,
+                        Proposal& out);
+  // What a guide's match corrected of its odometry's prediction: the heading turns it found
+  // worth climbing (0 included) and settled on, the least and the greatest; and the shift of
+  // its position, in the prediction's frame (x ahead, y to the left).
+  struct Guidance {
     double low = 0.0, high = 0.0;
+    double shift_x = 0.0, shift_y = 0.0;
   };
-  // The span of the match compute_proposal() just made for `guide`.
-  HeadingSpan span_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const;
+  // The guidance of the match compute_proposal() just made for `guide`.
+  Guidance guidance_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const;
   // A particle's proposal guided by its guide's heading corrections (see heading_guide), with
   // the full search as the fallback.
-  void follow_proposal(Particle& p, const OdometryDelta& u, double search, const HeadingSpan& guide_span,
+  void follow_proposal(Particle& p, const OdometryDelta& u, double search, const Guidance& guidance,
                        double guide_fit, Proposal& out);
   // The heading search range for a scan at `odometry` (see max_rotation_search).
   double heading_search(const Pose2& odometry) const;
@@ -277,9 +284,9 @@ class Rbpf {
   std::array<Proposal, config::kMaxParticles> proposals_{};
   // lineage_[i]: the first of the particles that were copies of one particle at the last
   // resampling (or at the first scan), particle i among them; the lineage's guide
-  // (HeadingGuide::kLineage). lineage_spans_[j]: guide j's span in this update.
+  // (HeadingGuide::kLineage). lineage_guidance_[j]: guide j's guidance in this update.
   std::array<std::size_t, config::kMaxParticles> lineage_{};
-  std::array<HeadingSpan, config::kMaxParticles> lineage_spans_{};
+  std::array<Guidance, config::kMaxParticles> lineage_guidance_{};
   // compute_proposal() scratch: the sample poses and their evaluations (scored in one batch).
   std::array<Pose2, config::kMaxProposalSamples> samples_{};
   std::array<MatchResult, config::kMaxProposalSamples> sample_matches_{};
@@ -303,7 +310,7 @@ class Rbpf {
     double search = 0.0;
     bool follow = false, led = false;  // HeadingGuide::kBest; its lead's match succeeded
     std::size_t lead = 0;
-    HeadingSpan lead_span{};
+    Guidance lead_guidance{};
     Pose2 odometry{};
     hal::TimeUs stamp = 0;
     bool integrating = false;  // the proposals are drawn and weighed; the maps take the scan

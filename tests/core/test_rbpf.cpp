@@ -369,6 +369,41 @@ TEST_CASE("rbpf: a guide's heading correction guides the others' search", "[rbpf
   CHECK(always.evaluations > full.evaluations);
 }
 
+TEST_CASE("rbpf: a guided particle starts where its guide's match moved the guide", "[rbpf]") {
+  // The odometry reports 0.6 m straight on where the robot drove 0.75 m and drifted 0.08 m to
+  // the left: every particle's prediction is off the same way, the guide's match finds it, and
+  // each follower, started at its prediction moved by the guide's shift, lands on the truth
+  // without a full search and for about the evaluations it needs when the odometry is right.
+  // (Started where the guide started, 0.17 m off, its climb walks there; moved the wrong way,
+  // it fits the scan worse and is matched again in full.)
+  const auto run = [](const core::Pose2& true_move, std::uint64_t& evaluations) {
+    FilterRig rig(12, 4096, 0.0);
+    for (int i = 0; i < 8; ++i) rig.step(i);
+    const core::Pose2 last_odom{0.95 * 0.6 * 7, 0.0, 0.02 * 7};
+    const core::Pose2 last_truth{2.0 + 0.6 * 7, 7.5 + 0.1 * std::sin(7), 0.02 * 7};
+    const core::Pose2 truth = core::compose(last_truth, true_move);
+    const core::Pose2 odom = core::compose(last_odom, core::Pose2{0.6, 0.0, 0.0});
+    const core::RbpfStats before = rig.filter->stats();
+    REQUIRE(rig.filter->update(rig.scan_at(truth, 8'000'000), odom, 8'000'000) == core::UpdateResult::kUpdated);
+    REQUIRE(rig.filter->stats().resamplings == 0);
+    CHECK(rig.filter->stats().guided_proposals - before.guided_proposals == 11);
+    CHECK(rig.filter->stats().follower_retries == before.follower_retries);
+    for (std::size_t p = 0; p < 12; ++p) {
+      const core::Pose2& x = rig.filter->pose(p);
+      INFO("particle " << p << " at " << x.x << ", " << x.y << ", truth " << truth.x << ", " << truth.y);
+      CHECK(std::hypot(x.x - truth.x, x.y - truth.y) < 0.04);
+    }
+    evaluations = rig.filter->stats().evaluations - before.evaluations;
+  };
+  std::uint64_t right = 0, off = 0;
+  run({0.6, 0.0, 0.0}, right);
+  run({0.75, 0.08, 0.0}, off);
+  // Measured: 118 evaluations more for the error (the guide's longer climb, the followers' few
+  // more), 344 with the followers started where the guide started.
+  INFO("evaluations: odometry right " << right << ", 0.17 m off " << off);
+  CHECK(off < right + 200);
+}
+
 TEST_CASE("rbpf: a lineage is the copies of one particle at the last resampling", "[rbpf]") {
   // Resampling at every update (threshold above 1): right after an update every lineage is a
   // run of copies of one survivor, at its pose, and the next update matches each lineage once
