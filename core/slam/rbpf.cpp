@@ -28,7 +28,8 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
     return Status::kInvalidArgument;
   }
   if (!(p.follower_heading_search >= 0.0 && p.follower_heading_search <= 10.0) ||
-      !(p.follower_retry_fit >= 0.0 && p.follower_retry_fit <= 10.0) || p.heading_guide > RbpfParams::HeadingGuide::kBest) {
+      !(p.follower_retry_fit >= 0.0 && p.follower_retry_fit <= 10.0) || p.heading_guide > RbpfParams::HeadingGuide::kBest ||
+      p.follower_match > RbpfParams::FollowerMatch::kAlign) {
     return Status::kInvalidArgument;
   }
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {
@@ -295,7 +296,7 @@ Rbpf::Guidance Rbpf::guidance_of(const Particle& guide, const OdometryDelta& u, 
   const double settled = normalize_angle(q.mode.theta - predicted.theta);
   const Pose2 moved = relative(predicted, q.mode);
   return {std::fmin(std::fmin(0.0, settled), matcher_.last_peaks_low()),
-          std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high()), moved.x, moved.y};
+          std::fmax(std::fmax(0.0, settled), matcher_.last_peaks_high()), moved.x, moved.y, settled};
 }
 
 void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, const Guidance& guidance,
@@ -306,8 +307,13 @@ void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, c
   // accurate; docs/benchmarks/slam.md). Then the turns from guidance.low to guidance.high and
   // follower_heading_search beyond: a particle that disagrees with its guide by a few degrees
   // still finds its own heading.
-  const Pose2 correction{guidance.shift_x, guidance.shift_y, 0.5 * (guidance.low + guidance.high)};
-  compute_proposal(p, u, correction, params_.follower_heading_search + 0.5 * (guidance.high - guidance.low), true, out);
+  if (params_.follower_match == RbpfParams::FollowerMatch::kAlign) {
+    compute_proposal(p, u, Pose2{guidance.shift_x, guidance.shift_y, guidance.settled}, 0.0, true, out, false);
+  } else {
+    const Pose2 correction{guidance.shift_x, guidance.shift_y, 0.5 * (guidance.low + guidance.high)};
+    compute_proposal(p, u, correction, params_.follower_heading_search + 0.5 * (guidance.high - guidance.low), true,
+                     out);
+  }
   if (!out.failed && out.fit >= params_.follower_retry_fit * guide_fit) return;
   // The scan fits this particle's map clearly worse than the guide's: its heading may lie
   // outside the narrow search. The full search from the odometry, and the better fit of the two.
@@ -318,7 +324,7 @@ void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, c
 }
 
 void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& correction, double search, bool fit,
-                            Proposal& out) {
+                            Proposal& out, bool hill_climb) {
   const Pose2 predicted = OdometryMotionModel::apply(p.pose, u);
   Pose2 start = predicted;
   if (correction.x != 0.0 || correction.y != 0.0) {
@@ -333,7 +339,7 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& co
   if (turn != 0.0) start.theta = normalize_angle(predicted.theta + turn);
   MatchResult match;
   std::uint32_t evaluations = 0;
-  const Pose2 mode = matcher_.optimize(p.map, start, search, match, evaluations);
+  const Pose2 mode = matcher_.optimize(p.map, start, search, match, evaluations, hill_climb);
   stats_.evaluations += evaluations;
   out.failed = matcher_.failed(match);
   if (!out.failed && !plausible(predicted, u, mode)) {

@@ -73,11 +73,21 @@ struct RbpfParams {
   //    0.162) and exploring with SLAM (98.32 % against 98.16 over 36 runs); Intel the same.
   //  - kBest (--heading-guide best): the best particle guides every other. 10 % less time, but
   //    one shared heading costs the filter its hypotheses: MIT Killian at 30 particles lost its
-  //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search").
+  //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search"; measured
+  //    before the followers started at the guide's shift).
   //  - kNone: every particle searches in full (the default until the eighteenth session).
   enum class HeadingGuide : std::uint8_t { kNone, kLineage, kBest };
   HeadingGuide heading_guide = HeadingGuide::kLineage;
   double follower_heading_search = 0.0525;  // rad, three search steps
+  // What a guided particle's match does. kSearch (the default): the heading search around its
+  // guide's turns (follower_heading_search), the climb and the alignment. kAlign: only the
+  // alignment, from its prediction moved and turned as its guide's match moved and turned the
+  // guide's (--follower-match align). Measured (docs/benchmarks/slam.md, "Each lineage's
+  // heading search guides the lineage"): kAlign meets the 5 ms goal on Intel (4.90-4.98 ms
+  // against 5.75-5.81, ten seeds 0.0637 m), but the lineage guide's gain on the perturbed logs
+  // is gone (ACES 0.318 m over 32 seeds against 0.261) and exploring with SLAM maps less.
+  enum class FollowerMatch : std::uint8_t { kSearch, kAlign };
+  FollowerMatch follower_match = FollowerMatch::kSearch;
   double follower_retry_fit = 0.95;
   // A scan the gating skips is matched against the best particle's map (one particle, the
   // heading search included): the matched pose goes into the gated log instead of the odometry's,
@@ -221,14 +231,16 @@ class Rbpf {
   // The matcher starts from the odometry's prediction moved by `correction` (x ahead and y to
   // the left in the prediction's frame, m; theta a turn, rad) and searches headings within
   // `search` of that; `fit`: also score the mode for Proposal::fit.
+  // hill_climb: as ScanMatcher::optimize().
   void compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& correction, double search, bool fit,
-                        Proposal& out);
+                        Proposal& out, bool hill_climb = true);
   // What a guide's match corrected of its odometry's prediction: the heading turns it found
   // worth climbing (0 included) and settled on, the least and the greatest; and the shift of
   // its position, in the prediction's frame (x ahead, y to the left).
   struct Guidance {
     double low = 0.0, high = 0.0;
     double shift_x = 0.0, shift_y = 0.0;
+    double settled = 0.0;  // the turn its match settled on
   };
   // The guidance of the match compute_proposal() just made for `guide`.
   Guidance guidance_of(const Particle& guide, const OdometryDelta& u, const Proposal& q) const;

@@ -832,9 +832,15 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
 }
 
 Pose2 ScanMatcher::climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result,
-                                   std::uint32_t& evaluations) {
+                                   std::uint32_t& evaluations, bool hill_climb) {
   anchor(map, start);  // re-anchored as the climb walks
-  Pose2 pose = climb(map, start, result, evaluations);
+  Pose2 pose = start;
+  if (hill_climb) {
+    pose = climb(map, start, result, evaluations);
+  } else {
+    result = score(map, start, 1, !windows_.empty(), p_.sigma, MatchTerms::kScore);
+    ++evaluations;
+  }
   if (p_.refine_sigma > 0.0 && p_.refine_iterations > 0) {
     pose = align(map, pose, p_.refine_sigma, p_.refine_iterations, result, evaluations);
   }
@@ -916,7 +922,7 @@ void ScanMatcher::heading_scores(const SlamMap& map, const Pose2& start, int ste
 }
 
 Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
-                            std::uint32_t& evaluations) {
+                            std::uint32_t& evaluations, bool hill_climb) {
   evaluations = 0;
   // The start turned by k heading-search steps.
   const auto turned = [&](int k) {
@@ -944,7 +950,7 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
     peaks_low_ = std::fmin(peaks_low_, peaks[q] * p_.rotation_search_step);
     peaks_high_ = std::fmax(peaks_high_, peaks[q] * p_.rotation_search_step);
   }
-  Pose2 pose = climb_and_align(map, turned(peaks[0]), best, evaluations);
+  Pose2 pose = climb_and_align(map, turned(peaks[0]), best, evaluations, hill_climb);
   if (count == 1) return pose;
   ++second_starts_;
   // Judged on every beam with the wide kernel, each right after its alignment (the cache is
@@ -954,7 +960,7 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
   int winner = 0;
   for (int q = 1; q < count; ++q) {
     MatchResult other;
-    const Pose2 alt = climb_and_align(map, turned(peaks[q]), other, evaluations);
+    const Pose2 alt = climb_and_align(map, turned(peaks[q]), other, evaluations, hill_climb);
     const double alt_fit = evaluate_cached(map, alt, 1, MatchTerms::kScore).score;
     ++evaluations;
     if (alt_fit > fit) {

@@ -192,8 +192,10 @@ class ScanMatcher {
   // when the search found some nearly as good (heading_peaks). Returns the best pose; `best`
   // receives its alignment's score and beam counts (no likelihood); `evaluations` counts map
   // evaluations spent (coarse ones included). Leaves the window cache anchored near the returned pose.
+  // hill_climb false: the alignment starts at `start` itself, which another match already put in
+  // its basin (RbpfParams::FollowerMatch::kAlign).
   Pose2 optimize(const SlamMap& map, const Pose2& start, double rotation_range, MatchResult& best,
-                 std::uint32_t& evaluations);
+                 std::uint32_t& evaluations, bool hill_climb = true);
 
   // The heading search's scores: scores[steps + k] = evaluate(map, start turned by k
   // rotation_search_step, rotation_search_stride, kScore).score for |k| <= steps (at most
@@ -250,7 +252,8 @@ class ScanMatcher {
   // normals_ of the prepared beams (see normal_reach), reach in cells.
   void estimate_normals(double reach);
   // Climb and alignment from `start` (the cache anchored there first).
-  Pose2 climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations);
+  Pose2 climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result, std::uint32_t& evaluations,
+                        bool hill_climb);
   // The heading search's local maxima to climb, best first (see heading_peaks); returns how many.
   int heading_peaks(const double* scores, int steps, int best_k, int* peaks) const;
 

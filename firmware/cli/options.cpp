@@ -206,6 +206,9 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
   } else if (name == "heading-guide") {
     if (value != "none" && value != "lineage" && value != "best") return bad("expected none, lineage or best");
     o.heading_guide = value;
+  } else if (name == "follower-match") {
+    if (value != "search" && value != "align") return bad("expected search or align");
+    o.follower_match = value;
   } else if (name == "explore-pose") {
     if (value != "slam" && value != "truth") return bad("expected slam or truth");
     o.explore_pose = value;
@@ -395,6 +398,11 @@ Run:
                            lineage since the last resampling (default), the best particle's
                            (--guided-heading is the same as best; loses heading hypotheses on long
                            loops), or none (every particle searches in full): docs/benchmarks/slam.md
+  --follower-match search|align
+                           SLAM: a guided particle searches headings around its guide's and climbs
+                           before aligning (default), or only aligns from where its guide's match
+                           moved it (14 % less time, meets 5 ms on Intel; worse on perturbed logs
+                           and exploring: docs/benchmarks/slam.md)
   --slam-particles-per-cycle N
                            SLAM: the proposals of N particles, then N maps, per control cycle,
                            an update spanning several cycles so the control task keeps its deadline

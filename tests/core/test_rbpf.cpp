@@ -333,8 +333,14 @@ TEST_CASE("rbpf: a guide's heading correction guides the others' search", "[rbpf
   struct Counts {
     std::uint64_t evaluations = 0, guided = 0, retries = 0;
   };
-  const auto run = [](Guide guide, double retry_fit) {
-    FilterRig rig(12, 4096, 0.0, true, 3.0, guide, retry_fit);
+  using Match = core::RbpfParams::FollowerMatch;
+  const auto run = [](Guide guide, double retry_fit, Match match = Match::kSearch) {
+    FilterRig rig(12, [&](core::RbpfParams& p) {
+      p.resample_threshold = 0.0;
+      p.heading_guide = guide;
+      p.follower_retry_fit = retry_fit;
+      p.follower_match = match;
+    });
     for (int i = 0; i < 8; ++i) rig.step(i);
     const core::Pose2 last_odom{0.95 * 0.6 * 7, 0.0, 0.02 * 7};
     const core::Pose2 last_truth{2.0 + 0.6 * 7, 7.5 + 0.1 * std::sin(7), 0.02 * 7};
@@ -356,8 +362,10 @@ TEST_CASE("rbpf: a guide's heading correction guides the others' search", "[rbpf
   const Counts best = run(Guide::kBest, retry);
   const Counts lineage = run(Guide::kLineage, retry);
   const Counts always = run(Guide::kBest, 2.0);
+  // Aligning only, from the guide's turn and shift: on the true heading as well, for less.
+  const Counts align = run(Guide::kLineage, retry, Match::kAlign);
   INFO("evaluations: full " << full.evaluations << ", best " << best.evaluations << ", lineage " << lineage.evaluations
-                            << ", always retried " << always.evaluations);
+                            << ", always retried " << always.evaluations << ", aligned only " << align.evaluations);
   CHECK(full.guided == 0);
   CHECK(best.guided == 11);
   CHECK(lineage.guided == 11);
@@ -367,6 +375,9 @@ TEST_CASE("rbpf: a guide's heading correction guides the others' search", "[rbpf
   CHECK(lineage.evaluations < full.evaluations);
   CHECK(always.retries == 11);
   CHECK(always.evaluations > full.evaluations);
+  CHECK(align.guided == 11);
+  CHECK(align.retries == 0);
+  CHECK(align.evaluations < lineage.evaluations);
 }
 
 TEST_CASE("rbpf: a guided particle starts where its guide's match moved the guide", "[rbpf]") {

@@ -118,6 +118,7 @@ TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
   CHECK(p.observation_gain == core_default.observation_gain);
   CHECK(p.plausible_sigmas == core_default.plausible_sigmas);
   CHECK(p.heading_guide == core_default.heading_guide);
+  CHECK(p.follower_match == core_default.follower_match);
   CHECK(p.follower_heading_search == core_default.follower_heading_search);
   // --heading-guide's words reach the core as its modes.
   using Guide = core::RbpfParams::HeadingGuide;
@@ -126,4 +127,7 @@ TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
     o.heading_guide = word;
     CHECK(firmware::slam_params(o, {}, 30.0).heading_guide == guide);
   }
+  firmware::Options align;
+  align.follower_match = "align";
+  CHECK(firmware::slam_params(align, {}, 30.0).follower_match == core::RbpfParams::FollowerMatch::kAlign);
 }
