@@ -303,10 +303,11 @@ void Rbpf::follow_proposal(Particle& p, const OdometryDelta& u, double search, c
                            double guide_fit, Proposal& out) {
   ++stats_.guided_proposals;
   // The motion since the last update is every particle's, and so is what the odometry got wrong
-  // of it: the guide's shift is the best start a follower has (measured: 8 % less time, as
-  // accurate; docs/benchmarks/slam.md). Then the turns from guidance.low to guidance.high and
-  // follower_heading_search beyond: a particle that disagrees with its guide by a few degrees
-  // still finds its own heading.
+  // of it: the guide's shift is the best start a follower has (measured: 6 % less time, as
+  // accurate or better; docs/benchmarks/slam.md). Then the turns from guidance.low to
+  // guidance.high and follower_heading_search beyond: a particle that disagrees with its guide
+  // by a few degrees still finds its own heading. kAlign takes the guide's settled turn as well
+  // and only aligns from there.
   if (params_.follower_match == RbpfParams::FollowerMatch::kAlign) {
     compute_proposal(p, u, Pose2{guidance.shift_x, guidance.shift_y, guidance.settled}, 0.0, true, out, false);
   } else {

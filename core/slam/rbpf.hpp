@@ -59,10 +59,9 @@ struct RbpfParams {
   // particle alike. A guided particle starts from its odometry's prediction moved as far as its
   // guide's match moved the guide's (in the prediction's frame), and searches only the headings
   // from its odometry's to those its guide's search found worth climbing and settled on, and
-  // follower_heading_search beyond (follow_proposal()); where the scan then fits its map with
-  // less than follower_retry_fit of
-  // the wide-kernel score it fits the guide's, or its match fails, it searches in full as well
-  // and keeps the better fit.
+  // follower_heading_search beyond (follow_proposal(), follower_match); where the scan then
+  // fits its map with less than follower_retry_fit of the wide-kernel score it fits the
+  // guide's, or its match fails, it searches in full as well and keeps the better fit.
   //  - kLineage (the default): each lineage, the copies one particle left at the last
   //    resampling, is guided by its first member, which searches in full. The lineages keep
   //    their own heading hypotheses, and within one a particle no longer climbs a wrong peak
