@@ -72,8 +72,9 @@ struct RbpfParams {
   //    0.162) and exploring with SLAM (98.32 % against 98.16 over 36 runs); Intel the same.
   //  - kBest (--heading-guide best): the best particle guides every other. 10 % less time, but
   //    one shared heading costs the filter its hypotheses: MIT Killian at 30 particles lost its
-  //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search"; measured
-  //    before the followers started at the guide's shift).
+  //    loops worse (4.8 m against 1.7 m over eight seeds) ("Guided heading search"). With the
+  //    followers at the guide's shift it is 5 % faster than kLineage, but the perturbed FHW
+  //    loses again (0.266 m against 0.215 over sixteen seeds).
   //  - kNone: every particle searches in full (the default until the eighteenth session).
   enum class HeadingGuide : std::uint8_t { kNone, kLineage, kBest };
   HeadingGuide heading_guide = HeadingGuide::kLineage;
