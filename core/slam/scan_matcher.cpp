@@ -834,16 +834,17 @@ Pose2 ScanMatcher::climb(const SlamMap& map, const Pose2& start, MatchResult& re
 Pose2 ScanMatcher::climb_and_align(const SlamMap& map, const Pose2& start, MatchResult& result,
                                    std::uint32_t& evaluations, bool hill_climb) {
   anchor(map, start);  // re-anchored as the climb walks
+  const bool refine = p_.refine_sigma > 0.0 && p_.refine_iterations > 0;
   Pose2 pose = start;
   if (hill_climb) {
     pose = climb(map, start, result, evaluations);
-  } else {
+  } else if (!refine) {
+    // Without a climb or an alignment the start's own score is the result (the alignment
+    // writes its own).
     result = score(map, start, 1, !windows_.empty(), p_.sigma, MatchTerms::kScore);
     ++evaluations;
   }
-  if (p_.refine_sigma > 0.0 && p_.refine_iterations > 0) {
-    pose = align(map, pose, p_.refine_sigma, p_.refine_iterations, result, evaluations);
-  }
+  if (refine) pose = align(map, pose, p_.refine_sigma, p_.refine_iterations, result, evaluations);
   return pose;
 }
 
