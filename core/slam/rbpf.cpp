@@ -364,10 +364,12 @@ void Rbpf::compute_proposal(Particle& p, const OdometryDelta& u, const Pose2& co
   const int nt = static_cast<int>(std::lround(params_.sample_range_theta / params_.sample_step_theta));
   double log_tau[config::kMaxProposalSamples];
   Eigen::Vector3d offsets[config::kMaxProposalSamples];
+  const bool split = params_.proposal_samples == RbpfParams::ProposalSamples::kSplit;
   int k = 0;
   for (int it = -nt; it <= nt; ++it) {
     for (int iy = -nx; iy <= nx; ++iy) {
       for (int ix = -nx; ix <= nx; ++ix) {
+        if (split && it != 0 && (ix != 0 || iy != 0)) continue;
         const Eigen::Vector3d d(ix * params_.sample_step_xy, iy * params_.sample_step_xy, it * params_.sample_step_theta);
         offsets[k] = d;
         samples_[static_cast<std::size_t>(k++)] = {mode.x + d.x(), mode.y + d.y(), normalize_angle(mode.theta + d.z())};

@@ -111,6 +111,12 @@ struct RbpfParams {
   double sample_step_xy = 0.01;
   double sample_range_theta = 0.005;
   double sample_step_theta = 0.005;
+  // Which poses of that grid are scored (thesis eqs. 6.15-6.21 leave the K samples open):
+  // kGrid every one (GMapping's 27); kSplit the position grid at the mode's heading and the
+  // headings at the mode's position (9 + 2 = 11), which leaves the Gaussian no coupling between
+  // heading and position.
+  enum class ProposalSamples : std::uint8_t { kGrid, kSplit };
+  ProposalSamples proposal_samples = ProposalSamples::kGrid;
   // The weights take the log observation likelihood divided by observation_gain * particles,
   // as GMapping's normalize() does (gain 1 / (obsSigmaGain N)). Beams are not independent, so
   // the raw product is far too peaked. GMapping's default `ogain` is 3; with 1 (ours until the

@@ -209,6 +209,9 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
   } else if (name == "follower-match") {
     if (value != "search" && value != "align") return bad("expected search or align");
     o.follower_match = value;
+  } else if (name == "proposal-samples") {
+    if (value != "grid" && value != "split") return bad("expected grid or split");
+    o.proposal_samples = value;
   } else if (name == "explore-pose") {
     if (value != "slam" && value != "truth") return bad("expected slam or truth");
     o.explore_pose = value;
@@ -403,6 +406,10 @@ Run:
                            before aligning (default), or only aligns from where its guide's match
                            moved it (14 % less time, meets 5 ms on Intel; worse on perturbed logs
                            and exploring: docs/benchmarks/slam.md)
+  --proposal-samples grid|split
+                           SLAM: the improved proposal scores every pose of its 3 x 3 x 3 grid
+                           around the match (default, GMapping's 27), or the position grid at the
+                           matched heading and the two turns at the matched position (11)
   --slam-particles-per-cycle N
                            SLAM: the proposals of N particles, then N maps, per control cycle,
                            an update spanning several cycles so the control task keeps its deadline

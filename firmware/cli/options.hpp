@@ -35,6 +35,7 @@ struct Options {
   double match_bound = 3.0;  // SLAM: matches beyond K sigma of the odometry's error are failed ones
   std::string heading_guide = "lineage";  // SLAM: none|lineage|best, core::RbpfParams::heading_guide
   std::string follower_match = "search";  // SLAM: search|align, core::RbpfParams::follower_match
+  std::string proposal_samples = "grid";  // SLAM: grid|split, core::RbpfParams::proposal_samples
   // SLAM: the odometry error a particle whose match failed samples (core::RbpfParams::
   // fallback_motion: srr, srt, str, stt); default: the core's (Intel's raw odometry).
   std::optional<std::array<double, 4>> fallback_noise;

@@ -21,6 +21,8 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
   p.heading_guide = o.heading_guide == "none" ? Guide::kNone : o.heading_guide == "best" ? Guide::kBest : Guide::kLineage;
   p.follower_match = o.follower_match == "align" ? core::RbpfParams::FollowerMatch::kAlign
                                                  : core::RbpfParams::FollowerMatch::kSearch;
+  p.proposal_samples = o.proposal_samples == "split" ? core::RbpfParams::ProposalSamples::kSplit
+                                                     : core::RbpfParams::ProposalSamples::kGrid;
   if (o.fallback_noise) {
     const std::array<double, 4>& f = *o.fallback_noise;
     p.fallback_motion.srr = f[0];

@@ -195,6 +195,36 @@ TEST_CASE("rbpf: scan matching corrects biased odometry on synthetic scans", "[r
   CHECK(std::abs(core::normalize_angle(est.theta - truth.theta)) < 0.03);
 }
 
+TEST_CASE("rbpf: the split proposal scores the position grid and the two turns only", "[rbpf]") {
+  // One particle, so every update is one match and one proposal: the evaluations differ by the
+  // 16 poses of the 3 x 3 x 3 grid the split leaves out (those off the mode's heading and off its
+  // position), and the estimate still follows the robot.
+  using Samples = core::RbpfParams::ProposalSamples;
+  FilterRig grid(1, [](core::RbpfParams& p) { p.proposal_samples = Samples::kGrid; });
+  FilterRig split(1, [](core::RbpfParams& p) { p.proposal_samples = Samples::kSplit; });
+  const core::RbpfStats& g = grid.filter->stats();
+  const core::RbpfStats& s = split.filter->stats();
+  grid.step(0);
+  split.step(0);
+  REQUIRE(grid.step(1) == core::UpdateResult::kUpdated);
+  REQUIRE(split.step(1) == core::UpdateResult::kUpdated);
+  // The same map and start, so the same match; only the proposals' samples differ.
+  REQUIRE(g.match_failures == 0);
+  CHECK(g.evaluations - s.evaluations == 27 - 11);
+  for (int i = 2; i < 12; ++i) {
+    grid.step(i);
+    split.step(i);
+  }
+  CHECK(s.updates == 11);
+  CHECK(s.match_failures == 0);
+  const core::Pose2 truth{2.0 + 0.6 * 11, 7.5 + 0.1 * std::sin(11), 0.22};
+  for (const core::Rbpf* f : {grid.filter.get(), split.filter.get()}) {
+    const core::Pose2 est = f->pose(f->best_particle());
+    CHECK(std::hypot(est.x - truth.x, est.y - truth.y) < 0.1);
+    CHECK(std::abs(core::normalize_angle(est.theta - truth.theta)) < 0.03);
+  }
+}
+
 TEST_CASE("rbpf: an update that could exhaust the patch pool is refused and changes nothing", "[rbpf]") {
   FilterRig rig(8, 48);  // far too few patches for 8 particles' writes
   core::UpdateResult r = core::UpdateResult::kFirstScan;

@@ -130,4 +130,11 @@ TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
   firmware::Options align;
   align.follower_match = "align";
   CHECK(firmware::slam_params(align, {}, 30.0).follower_match == core::RbpfParams::FollowerMatch::kAlign);
+  CHECK(p.proposal_samples == core_default.proposal_samples);
+  for (const auto& [word, samples] : {std::pair{"grid", core::RbpfParams::ProposalSamples::kGrid},
+                                      std::pair{"split", core::RbpfParams::ProposalSamples::kSplit}}) {
+    firmware::Options o;
+    o.proposal_samples = word;
+    CHECK(firmware::slam_params(o, {}, 30.0).proposal_samples == samples);
+  }
 }
