@@ -114,11 +114,11 @@ struct RbpfParams {
   // Which poses of that grid are scored (thesis eqs. 6.15-6.21 leave the K samples open):
   // kGrid every one (GMapping's 27); kSplit the position grid at the mode's heading and the
   // headings at the mode's position (9 + 2 = 11), which leaves the Gaussian no coupling between
-  // heading and position. The split takes 14 % less time per Intel update and is as accurate on
-  // Intel (twenty seeds), the perturbed ACES and FHW (64 seeds), CSAIL, MIT Killian at 30
-  // particles and exploring; but MIT Killian at 80 particles breaks more often (24 seeds: ATE
-  // 25.0 m against 14.1 m), so the grid stays the default (docs/benchmarks/slam.md, "Eleven
-  // proposal samples").
+  // heading and position. The split takes 9-10 % less time per Intel update (alternating rounds)
+  // and is as accurate, within the seeds' spread, on Intel (twenty seeds), the perturbed ACES and
+  // FHW (64 seeds), CSAIL, MIT Killian at 30 particles and exploring; but MIT Killian at 80
+  // particles breaks more often (24 seeds: ATE 25.0 m against 14.1 m), so the grid stays the
+  // default (docs/benchmarks/slam.md, "Eleven proposal samples").
   enum class ProposalSamples : std::uint8_t { kGrid, kSplit };
   ProposalSamples proposal_samples = ProposalSamples::kGrid;
   // The weights take the log observation likelihood divided by observation_gain * particles,

@@ -410,7 +410,7 @@ Run:
                            SLAM: the improved proposal scores every pose of its 3 x 3 x 3 grid
                            around the match (default, GMapping's 27), or the position grid at the
                            matched heading and the two turns at the matched position (11 poses;
-                           14 % less time, MIT Killian at 80 particles worse: docs/benchmarks/slam.md)
+                           10 % less time, MIT Killian at 80 particles worse: docs/benchmarks/slam.md)
   --slam-particles-per-cycle N
                            SLAM: the proposals of N particles, then N maps, per control cycle,
                            an update spanning several cycles so the control task keeps its deadline
