@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <numbers>
 #include <sstream>
 
@@ -48,9 +49,31 @@ bool parse_list(const std::string& s, char sep, std::vector<double>& out) {
   return !out.empty();
 }
 
+// "expected a, b or c" for a flag that takes one of `words`.
+std::string expected_one_of(std::initializer_list<const char*> words) {
+  std::string out = "expected ";
+  std::size_t i = 0;
+  for (const char* w : words) {
+    if (i > 0) out += i + 1 == words.size() ? " or " : ", ";
+    out += w;
+    ++i;
+  }
+  return out;
+}
+
 // Applies one `name value` pair; returns an error message or "".
 std::string apply(Options& o, const std::string& name, const std::string& value) {
   auto bad = [&](const std::string& what) { return "--" + name + ": " + what + " (got '" + value + "')"; };
+  // A flag whose value is one of `words`, kept as that word.
+  auto one_of = [&](std::initializer_list<const char*> words, std::string& field) -> std::string {
+    for (const char* w : words) {
+      if (value == w) {
+        field = value;
+        return "";
+      }
+    }
+    return bad(expected_one_of(words));
+  };
   if (name == "hal") {
     if (value == "sim") o.hal = HalKind::kSim;
     else if (value == "replay") o.hal = HalKind::kReplay;
@@ -178,11 +201,9 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (value.empty()) return bad("expected a file path");
     o.scan_times = value;
   } else if (name == "pose-source") {
-    if (value != "truth" && value != "odometry") return bad("expected truth or odometry");
-    o.pose_source = value;
+    return one_of({"truth", "odometry"}, o.pose_source);
   } else if (name == "odometry-noise") {
-    if (value != "none" && value != "typical") return bad("expected none or typical");
-    o.odometry_noise = value;
+    return one_of({"none", "typical"}, o.odometry_noise);
   } else if (name == "estop-at") {
     std::vector<double> v;
     if (!parse_list(value, ':', v) || v.size() != 2 || v[0] < 0.0 || v[1] <= 0.0) {
@@ -190,10 +211,7 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     }
     o.estop_presses.push_back({v[0], v[1]});
   } else if (name == "strategy") {
-    if (value != "cl" && value != "ig" && value != "ig_win" && value != "ig_cl" && value != "count") {
-      return bad("expected cl, ig, ig_win, ig_cl or count");
-    }
-    o.strategy = value;
+    return one_of({"cl", "ig", "ig_win", "ig_cl", "count"}, o.strategy);
   } else if (name == "alpha") {
     if (!parse_double(value, o.alpha) || o.alpha < 0.0 || o.alpha > 1.0) return bad("expected a weight in [0, 1]");
   } else if (name == "count-n") {
@@ -201,20 +219,15 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     if (!parse_u64(value, n) || n < 1 || n > 255) return bad("expected observations 1..255");
     o.count_n = static_cast<int>(n);
   } else if (name == "measure") {
-    if (value != "continuous" && value != "viewpoints") return bad("expected continuous or viewpoints");
-    o.measure = value;
+    return one_of({"continuous", "viewpoints"}, o.measure);
   } else if (name == "heading-guide") {
-    if (value != "none" && value != "lineage" && value != "best") return bad("expected none, lineage or best");
-    o.heading_guide = value;
+    return one_of({"none", "lineage", "best"}, o.heading_guide);
   } else if (name == "follower-match") {
-    if (value != "search" && value != "align") return bad("expected search or align");
-    o.follower_match = value;
+    return one_of({"search", "align"}, o.follower_match);
   } else if (name == "proposal-samples") {
-    if (value != "grid" && value != "split") return bad("expected grid or split");
-    o.proposal_samples = value;
+    return one_of({"grid", "split"}, o.proposal_samples);
   } else if (name == "explore-pose") {
-    if (value != "slam" && value != "truth") return bad("expected slam or truth");
-    o.explore_pose = value;
+    return one_of({"slam", "truth"}, o.explore_pose);
   } else if (name == "entropy-threshold") {
     if (!parse_double(value, o.entropy_threshold) || o.entropy_threshold <= 0.0 || o.entropy_threshold > 10.0) {
       return bad("expected nats in (0, 10]");
