@@ -29,7 +29,7 @@ Status Rbpf::init(Arena& arena, const RbpfParams& p) {
   }
   if (!(p.follower_heading_search >= 0.0 && p.follower_heading_search <= 10.0) ||
       !(p.follower_retry_fit >= 0.0 && p.follower_retry_fit <= 10.0) || p.heading_guide > RbpfParams::HeadingGuide::kBest ||
-      p.follower_match > RbpfParams::FollowerMatch::kAlign) {
+      p.follower_match > RbpfParams::FollowerMatch::kAlign || p.proposal_samples > RbpfParams::ProposalSamples::kSplit) {
     return Status::kInvalidArgument;
   }
   if (!(p.fullness >= 0.0 && p.fullness < 1.0) || p.matcher.kernel < 0 || p.matcher.kernel > ScanMatcher::kMaxKernel) {

@@ -145,6 +145,8 @@ TEST_CASE("rbpf: absurd alignment, guidance and motion-model parameters are refu
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_heading_search = 100.0; }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_heading_search = -1.0; }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.heading_guide = static_cast<core::RbpfParams::HeadingGuide>(7); }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.follower_match = static_cast<core::RbpfParams::FollowerMatch>(7); }));
+  CHECK(refused_filter([](core::RbpfParams& p) { p.proposal_samples = static_cast<core::RbpfParams::ProposalSamples>(7); }));
   CHECK(refused_filter([](core::RbpfParams& p) { p.follower_retry_fit = -1.0; }));
   CHECK(refused_filter([&](core::RbpfParams& p) { p.follower_retry_fit = nan; }));
   CHECK(refused_filter([&](core::RbpfParams& p) { p.motion.srr = nan; }));
