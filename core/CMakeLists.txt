@@ -10,6 +10,12 @@ if(NOT ONBOARD_VECTOR_CLONES)
 endif()
 set(ONBOARD_CORE_STACK_LIMIT 16384 CACHE STRING "Per-function stack limit (bytes) enforced on core/")
 target_compile_options(onboard_core PRIVATE ${ONBOARD_WARNINGS} -fno-exceptions -fno-rtti)
+# The optimised builds take core/ at -O3: 2.3 % less time per Intel SLAM update than -O2 in
+# alternating rounds, with a byte-identical trajectory and map (no -ffast-math, and ISO C++
+# keeps -ffp-contract=off, so the floating-point results do not change; docs/benchmarks/slam.md).
+# The rest of the tree stays at the build type's -O2: GCC 12's -O3 raises a false -Wrestrict in
+# std::string code there, and none of it is on the SLAM path.
+target_compile_options(onboard_core PRIVATE $<$<CONFIG:RelWithDebInfo,Release>:-O3>)
 # Stack accounting is GCC's (-fcallgraph-info feeds tools/memory_report.py); clang builds the
 # fuzzers and the same code without it.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
