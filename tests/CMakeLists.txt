@@ -57,6 +57,8 @@ if(ONBOARD_TESTS)
         TIMEOUT 180 LABELS hil RUN_SERIAL FALSE)
     # The step-bias diagnostic (tools/motion_bias.py) on a crafted pair with a known bias.
     add_test(NAME motion_bias_self_test COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/motion_bias.py --self-test)
+    # The alternating-rounds timing tool's parsing and per-round ratios (tools/bench_speed.py).
+    add_test(NAME bench_speed_self_test COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/bench_speed.py --self-test)
   endif()
 endif()
 
