@@ -945,6 +945,11 @@ Pose2 ScanMatcher::optimize(const SlamMap& map, const Pose2& start, double rotat
       }
     }
     count = heading_peaks(scores, steps, best_k, peaks);
+    if (p_.climb_start_heading) {
+      bool near = false;
+      for (int q = 0; q < count; ++q) near = near || std::abs(peaks[q]) < p_.peak_separation;
+      if (!near && count < kMaxHeadingPeaks) peaks[count++] = 0;
+    }
   }
   peaks_low_ = peaks_high_ = 0.0;
   for (int q = 0; q < count; ++q) {

@@ -361,7 +361,8 @@ TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit o
   MatcherFixture f;
   core::ScanMatcherParams one_peak;
   one_peak.heading_peaks = 1;
-  core::ScanMatcherParams many_peaks;
+  one_peak.climb_start_heading = false;  // the coarse search's peaks only (the next test adds the start's)
+  core::ScanMatcherParams many_peaks = one_peak;
   many_peaks.heading_peaks = core::ScanMatcher::kMaxHeadingPeaks;
   many_peaks.peak_ratio = 0.01;  // every other local maximum qualifies
   core::ScanMatcher single(one_peak), many(many_peaks);
@@ -388,6 +389,55 @@ TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit o
   CHECK(single.second_starts() == 0);
   INFO("another peak won " << wins << " of " << many.second_starts());
   CHECK(many.second_wins() == static_cast<std::uint64_t>(wins));
+}
+
+TEST_CASE("scan matcher: the start's own heading is climbed too when no peak lies near it, and the better fit wins",
+          "[matcher]") {
+  MatcherFixture f;
+  core::ScanMatcherParams coarse_only;
+  coarse_only.heading_peaks = 1;
+  coarse_only.climb_start_heading = false;
+  core::ScanMatcherParams with_start = coarse_only;
+  with_start.climb_start_heading = true;
+  core::ScanMatcher without(coarse_only), with(with_start);
+  // Starts 0.1-0.3 rad off, so the coarse search's single peak usually lies away from the start's
+  // heading; the start's own heading is then climbed as well, from the same position.
+  int far_peaks = 0, start_wins = 0;
+  std::uint64_t starts_before = 0, wins_before = 0;
+  optimize_both_from_perturbed_starts(
+      f, without, with, 5, {8, 0.05, 0.2}, 0.35,
+      [&](const core::Pose2& truth, const core::Pose2& start, const core::Pose2& a, std::uint32_t e1,
+          const core::Pose2& b, std::uint32_t e2) {
+        const double fit_a = without.evaluate(f.map, a).score, fit_b = with.evaluate(f.map, b).score;
+        INFO("start " << start.x << " " << start.y << " " << start.theta << ": coarse peak " << fit_a << ", with the start "
+                      << fit_b);
+        const bool climbed = with.second_starts() > starts_before;
+        if (!climbed) {
+          // The peak lay within peak_separation of the start: nothing changes.
+          CHECK(e2 == e1);
+          CHECK(b.x == a.x);
+          CHECK(b.theta == a.theta);
+        } else {
+          ++far_peaks;
+          CHECK(e2 > e1);
+          CHECK(fit_b >= fit_a);
+          if (with.second_wins() > wins_before) {
+            ++start_wins;
+            CHECK(fit_b > fit_a);
+          } else {
+            CHECK(b.x == a.x);  // the coarse peak's result, unchanged
+            CHECK(b.theta == a.theta);
+          }
+        }
+        // Either way the match ends near the truth in this well-mapped room.
+        CHECK(std::abs(core::normalize_angle(b.theta - truth.theta)) < 0.05);
+        starts_before = with.second_starts();
+        wins_before = with.second_wins();
+      });
+  INFO("the start's heading was climbed " << far_peaks << " times and won " << start_wins);
+  CHECK(without.second_starts() == 0);
+  CHECK(with.second_starts() == static_cast<std::uint64_t>(far_peaks));
+  CHECK(far_peaks > 0);
 }
 
 TEST_CASE("scan matcher: a heading 0.6 rad off is recovered by the 0.8 rad search of a turn", "[matcher]") {
