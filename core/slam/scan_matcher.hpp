@@ -124,23 +124,23 @@ struct ScanMatcherParams {
   // that position is off a wrong heading can outscore the right one there: on MIT Killian (seed 4,
   // a 47-degree turn into an unmapped corridor) most particles' lists held only peaks 10-15
   // degrees off, and the few that also climbed near 0 fitted much better (40-55 against 28-38).
-  // GMapping climbs from the prediction alone. With min_matched_fraction 0.05 below: Intel seeds
-  // 1-10 0.0633 m against 0.0644, the perturbed ACES and FHW better over 32 seeds each, MIT
-  // Killian about the same at 30 particles and better at 80, for about 6 % more evaluations on
-  // Intel (docs/benchmarks/slam.md, "The start's own heading climbed as well").
-  bool climb_start_heading = true;
+  // GMapping climbs from the prediction alone. With min_matched_fraction 0.05: Intel seeds 1-10
+  // 0.0633 m against 0.0644, the perturbed ACES and FHW better over 32 seeds each, MIT Killian
+  // about the same at 30 particles and better at 80. It costs 6 % more evaluations and 10 % more
+  // time per Intel update, 25 % on CSAIL (docs/benchmarks/slam.md, "The start's own heading
+  // climbed as well"), so it is off by default (`--start-heading climb`).
+  bool climb_start_heading = false;
   // The match fails (no information in the scan, thesis 6.5.4) when fewer than this share of
   // the used beams found a partner in the map. Low, because on sparse logs (MIT Killian: a scan
   // every 1.1 m) a scan entering an unmapped corridor pairs 12-14 % of its beams and still has
   // the right heading, while the odometry fallback scatters the particles' headings and the
   // maps keep the error. With 0.25 instead: Killian 4.83 m mean over four seeds against 1.39 m,
   // ACES seed 3 1.49 m against 0.25 m; Intel, FR079 and the simulator are unchanged; 0.05 scores
-  // like 0.10 (docs/benchmarks/slam.md). GMapping falls back only on a zero score. 0.05 since
-  // the twentieth session, with climb_start_heading: on MIT Killian (seed 3 at 30 particles) a
-  // match pairing 12-13 of 135 beams at a turn failed 0.10, and a lineage drawn from the odometry
-  // there won later; 0.05 alone gave Killian 1.11 m over seeds 1-16 against 1.27, Intel seed 1
-  // byte-identical (no match there pairs so few).
-  double min_matched_fraction = 0.05;
+  // like 0.10 (docs/benchmarks/slam.md). GMapping falls back only on a zero score. With
+  // climb_start_heading, 0.05 (`--start-heading climb` sets both): the climbed start alone lost MIT
+  // Killian seed 3 through a failed match at a turn. 0.05 alone lost Killian seeds 18 and 21
+  // (6.3, 8.2 m), so the default stays 0.10 (docs/benchmarks/slam.md).
+  double min_matched_fraction = 0.10;
   // Window cache: cells of margin around each beam's kernel window at the anchor pose. A beam
   // whose endpoint cell moved at most this far from the anchor's is scored from the cache.
   // kernel + cache_margin must be at most 2 (the cache's 8 x 8 bitboard); beyond that every beam

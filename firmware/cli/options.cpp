@@ -226,6 +226,8 @@ std::string apply(Options& o, const std::string& name, const std::string& value)
     return one_of({"search", "align"}, o.follower_match);
   } else if (name == "proposal-samples") {
     return one_of({"grid", "split"}, o.proposal_samples);
+  } else if (name == "start-heading") {
+    return one_of({"peaks", "climb"}, o.start_heading);
   } else if (name == "explore-pose") {
     return one_of({"slam", "truth"}, o.explore_pose);
   } else if (name == "entropy-threshold") {
@@ -424,6 +426,12 @@ Run:
                            around the match (default, GMapping's 27), or the position grid at the
                            matched heading and the two turns at the matched position (11 poses;
                            10 % less time, MIT Killian at 80 particles worse: docs/benchmarks/slam.md)
+  --start-heading peaks|climb
+                           SLAM: the match climbs from the coarse heading search's peaks (default),
+                           or also from the start's own heading when no peak lies near it, a match
+                           failing only below 5 % paired beams (better on Intel, the perturbed logs
+                           and MIT Killian; 10 % more time on Intel, 25 % on CSAIL:
+                           docs/benchmarks/slam.md)
   --slam-particles-per-cycle N
                            SLAM: the proposals of N particles, then N maps, per control cycle,
                            an update spanning several cycles so the control task keeps its deadline

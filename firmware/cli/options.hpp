@@ -36,6 +36,7 @@ struct Options {
   std::string heading_guide = "lineage";  // SLAM: none|lineage|best, core::RbpfParams::heading_guide
   std::string follower_match = "search";  // SLAM: search|align, core::RbpfParams::follower_match
   std::string proposal_samples = "grid";  // SLAM: grid|split, core::RbpfParams::proposal_samples
+  std::string start_heading = "peaks";    // SLAM: peaks|climb, core::ScanMatcherParams::climb_start_heading
   // SLAM: the odometry error a particle whose match failed samples (core::RbpfParams::
   // fallback_motion: srr, srt, str, stt); default: the core's (Intel's raw odometry).
   std::optional<std::array<double, 4>> fallback_noise;

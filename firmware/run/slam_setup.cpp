@@ -23,6 +23,11 @@ core::RbpfParams slam_params(const Options& o, const core::Pose2& start, double 
                                                  : core::RbpfParams::FollowerMatch::kSearch;
   p.proposal_samples = o.proposal_samples == "split" ? core::RbpfParams::ProposalSamples::kSplit
                                                      : core::RbpfParams::ProposalSamples::kGrid;
+  if (o.start_heading == "climb") {
+    // Measured together: the climbed start alone lost a Killian seed through a failed match.
+    p.matcher.climb_start_heading = true;
+    p.matcher.min_matched_fraction = 0.05;
+  }
   if (o.fallback_noise) {
     const std::array<double, 4>& f = *o.fallback_noise;
     p.fallback_motion.srr = f[0];

@@ -13,7 +13,7 @@ TEST_CASE("--help documents every flag and exits 0", "[cli]") {
                            "--entropy-threshold", "--explore-pose", "--can", "--gpio", "--estop-line",
                            "--led-line", "--estop-debounce-ms", "--estop-file", "--left-node", "--right-node",
                            "--wheel-radius", "--track", "--gear-ratio", "--left-sign", "--right-sign",
-                           "--scan-times", "--usable-range", "--observation-gain", "--match-spacing", "--match-bound", "--heading-guide", "--follower-match", "--proposal-samples", "--guided-heading", "--fallback-noise", "--laser-rate", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
+                           "--scan-times", "--usable-range", "--observation-gain", "--match-spacing", "--match-bound", "--heading-guide", "--follower-match", "--proposal-samples", "--start-heading", "--guided-heading", "--fallback-noise", "--laser-rate", "--slam-particles-per-cycle", "--map-size", "--map-centre"}) {
     INFO(flag);
     CHECK(r.output.find(flag) != std::string::npos);
   }
@@ -61,6 +61,7 @@ TEST_CASE("bad command lines exit 2 with a clear message", "[cli]") {
       {"--heading-guide lead", "--heading-guide: expected none, lineage or best"},
       {"--follower-match climb", "--follower-match: expected search or align"},
       {"--proposal-samples all", "--proposal-samples: expected grid or split"},
+      {"--start-heading odometry", "--start-heading: expected peaks or climb"},
       {"--match-bound -1", "--match-bound: expected standard deviations"},
       {"--slam-particles-per-cycle -1", "--slam-particles-per-cycle: expected 0"},
       {"--slam-particles-per-cycle 1000", "--slam-particles-per-cycle: expected 0"},

@@ -137,4 +137,10 @@ TEST_CASE("the command line's SLAM defaults are the core's", "[map_extent]") {
     o.proposal_samples = word;
     CHECK(firmware::slam_params(o, {}, 30.0).proposal_samples == samples);
   }
+  CHECK(p.matcher.climb_start_heading == core_default.matcher.climb_start_heading);
+  firmware::Options climb;
+  climb.start_heading = "climb";
+  CHECK(firmware::slam_params(climb, {}, 30.0).matcher.climb_start_heading);
+  CHECK(firmware::slam_params(climb, {}, 30.0).matcher.min_matched_fraction == 0.05);
+  CHECK(p.matcher.min_matched_fraction == core_default.matcher.min_matched_fraction);
 }
