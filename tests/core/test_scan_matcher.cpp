@@ -86,6 +86,17 @@ void optimize_both_from_perturbed_starts(MatcherFixture& f, core::ScanMatcher& a
     }
   }
 }
+// After a second start was climbed (`won`: it beat the first): the fit never drops, a win raises
+// it, and otherwise the result is the first start's, unchanged.
+void check_second_start(bool won, double fit_first, double fit_both, const core::Pose2& first, const core::Pose2& both) {
+  CHECK(fit_both >= fit_first);
+  if (won) {
+    CHECK(fit_both > fit_first);
+  } else {
+    CHECK(both.x == first.x);
+    CHECK(both.theta == first.theta);
+  }
+}
 }  // namespace
 
 TEST_CASE("scan matcher recovers known offsets on synthetic scans", "[matcher]") {
@@ -374,15 +385,10 @@ TEST_CASE("scan matcher: other heading peaks are climbed too, and the best fit o
           std::uint32_t e2) {
         const double fit_a = single.evaluate(f.map, a).score, fit_b = many.evaluate(f.map, b).score;
         INFO("start " << start.x << " " << start.y << " " << start.theta << ": one peak " << fit_a << ", many " << fit_b);
-        CHECK(fit_b >= fit_a);
         CHECK(e2 > e1);
-        if (many.second_wins() > won_before) {
-          ++wins;
-          CHECK(fit_b > fit_a);
-        } else {
-          CHECK(b.x == a.x);  // the first peak's result, unchanged
-          CHECK(b.theta == a.theta);
-        }
+        const bool won = many.second_wins() > won_before;
+        check_second_start(won, fit_a, fit_b, a, b);
+        wins += won ? 1 : 0;
         won_before = many.second_wins();
       });
   CHECK(many.second_starts() == 18);
@@ -420,14 +426,9 @@ TEST_CASE("scan matcher: the start's own heading is climbed too when no peak lie
         } else {
           ++far_peaks;
           CHECK(e2 > e1);
-          CHECK(fit_b >= fit_a);
-          if (with.second_wins() > wins_before) {
-            ++start_wins;
-            CHECK(fit_b > fit_a);
-          } else {
-            CHECK(b.x == a.x);  // the coarse peak's result, unchanged
-            CHECK(b.theta == a.theta);
-          }
+          const bool won = with.second_wins() > wins_before;
+          check_second_start(won, fit_a, fit_b, a, b);
+          start_wins += won ? 1 : 0;
         }
         // Either way the match ends near the truth in this well-mapped room.
         CHECK(std::abs(core::normalize_angle(b.theta - truth.theta)) < 0.05);
